@@ -3,7 +3,7 @@
 The layered order (the CSE169 facial rig, batched over T frames)::
 
     values (T, K)  --Rig.resolve-->  resolved DOFs (T, K)      groups, expressions, clamp
-        -> morph weights (T, M)  and  joint angles (T, J, 3)  split by binding
+        -> morph weights (T, M), joint angles and translations (T, J, 3)  split by binding
         -> MorphSet.blend         bind-space points, normals (T, n, 3), channels (T, n, C)
         -> Skeleton.forward       world matrices (T, J, 4, 4)
         -> Skin.apply             posed points and normals (T, n, 3)
@@ -24,7 +24,7 @@ import numpy as np
 from facer.dof import DOF, DOFSet, Pose
 from facer.errors import ShapeError, UnknownNameError, shape_error
 from facer.morph import MorphSet
-from facer.skeleton import AXES, Skeleton
+from facer.skeleton import AXES, TRANSLATION_AXES, Skeleton
 from facer.skinning import Skin
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -150,7 +150,8 @@ class Character:
     morphs : MorphSet over the mesh's vertices (its base must match ``mesh.points``)
     skeleton, skin : optional (both or neither)
     rig : the DOF mapping; default: one morph DOF per target (range 0..1) and the
-        skeleton's joint DOFs ``"<joint>.rx|ry|rz"``
+        skeleton's joint DOFs ``"<joint>.rx|ry|rz"`` (then ``"<joint>.tx|ty|tz"`` where the
+        joint may translate: :meth:`facer.skeleton.Skeleton.dofs`)
     au_map : FACS AU map (AU -> DOFs with gains), optional
     landmarks : {name: vertex index}
     """
@@ -201,6 +202,9 @@ class Character:
             for i, joint in enumerate(skeleton.names):
                 for a, axis in enumerate(AXES):
                     joints[f"{joint}.{axis}"] = (joint, a)
+                for a, axis in enumerate(TRANSLATION_AXES):
+                    if skeleton.translation_moves(i, a):
+                        joints[f"{joint}.{axis}"] = (joint, 3 + a)
         return Rig(DOFSet(dofs), morph_bindings={t: t for t in morphs.names},
                    joint_bindings=joints)
 
@@ -234,6 +238,7 @@ class Character:
         points, normals = blend.points, blend.normals
         if self.skeleton is not None:
             angles = self.rig.joint_angles(resolved, self.skeleton.names, base=self.skeleton.pose)
-            world = self.skeleton.forward(angles)
+            moves = self.rig.joint_translations(resolved, self.skeleton.names)
+            world = self.skeleton.forward(angles, translations=moves)
             points, normals = self.skin.apply(points, normals, world)
         return Frame(points, normals, blend.channels, blend.channel_names)

@@ -25,7 +25,8 @@ then its group sums as one matrix product ``r[S] += G @ r[M]``.
 Bindings split the resolved values: ``morph_bindings = {dof: morph target}`` (the target's
 weight is the DOF's value; targets bound to no DOF weigh 0) and
 ``joint_bindings = {dof: (joint, axis)}`` (that joint angle, radians, axis 0/1/2 = x/y/z, is
-the DOF's value; unbound axes take ``base``).
+the DOF's value; unbound axes take ``base``; axis 3/4/5 = tx/ty/tz is the joint's translation
+along x/y/z, added to its offset, in the skeleton's units; unbound translations are 0).
 
 Rigs are DOF mappings by name: :meth:`Rig.bind` moves a rig written for a subset of a
 character's DOFs (or for another character) onto a character's DOFSet; ``DOF[i]`` in its
@@ -54,8 +55,9 @@ TOML schema (:meth:`Rig.from_toml`, :meth:`Rig.from_dict`; DOF order is file ord
     [morphs]                              # dof = morph target name
     smile = "smile"
 
-    [joints]                              # dof = "joint.axis", axis x | y | z
-    "jaw.rx" = "jaw.x"
+    [joints]                              # dof = "joint.axis", axis x | y | z (rotation)
+    "jaw.rx" = "jaw.x"                    # or tx | ty | tz (translation)
+    "root.tx" = "root.tx"
 """
 
 from __future__ import annotations
@@ -82,17 +84,22 @@ from facer.errors import (
 from facer.expr import CompiledExpression, Expression, Statement, parse_many
 from facer.tomlpos import TomlPositions, read_toml
 
-__all__ = ["Group", "Rig", "parse_axis"]
+__all__ = ["Group", "Rig", "parse_axis", "AXIS_NAMES"]
 
-_AXES = {"x": 0, "y": 1, "z": 2, "rx": 0, "ry": 1, "rz": 2, "0": 0, "1": 1, "2": 2}
+_AXES = {"x": 0, "y": 1, "z": 2, "rx": 0, "ry": 1, "rz": 2, "0": 0, "1": 1, "2": 2,
+         "tx": 3, "ty": 4, "tz": 5, "3": 3, "4": 4, "5": 5}
+#: axis numbers as written in rig files: rotations x, y, z, translations tx, ty, tz
+AXIS_NAMES = ("x", "y", "z", "tx", "ty", "tz")
 
 
 def parse_axis(axis: int | str, where: str = "joint binding") -> int:
-    """``0 | 1 | 2 | "x" | "y" | "z" | "rx" | "ry" | "rz"`` -> 0, 1 or 2."""
+    """``0 | 1 | 2 | "x" | "y" | "z" | "rx" | "ry" | "rz"`` -> 0, 1 or 2 (rotations);
+    ``3 | 4 | 5 | "tx" | "ty" | "tz"`` -> 3, 4 or 5 (translations)."""
     ok = isinstance(axis, (int, str, np.integer)) and not isinstance(axis, bool)
     key = str(axis).strip().lower() if ok else None
     if key not in _AXES:
-        raise FormatError(f"{where}: expected an axis 0, 1, 2 or x, y, z, got {axis!r}")
+        raise FormatError(f"{where}: expected an axis 0, 1, 2 or x, y, z (rotation) or 3, 4, 5 "
+                          f"or tx, ty, tz (translation), got {axis!r}")
     return _AXES[key]
 
 
@@ -165,7 +172,8 @@ class Rig:
     expressions : ``{target: "expression"}`` or a sequence of statements ``"target = expr"``
         (targets are names or ``DOF[i]``); see :mod:`facer.expr` for the language.
     morph_bindings : ``{dof: morph target name}``, at most one DOF per target.
-    joint_bindings : ``{dof: (joint name, axis)}`` with axis 0/1/2 or x/y/z, at most one DOF
+    joint_bindings : ``{dof: (joint name, axis)}`` with axis 0/1/2 or x/y/z (rotation),
+        3/4/5 or tx/ty/tz (translation), at most one DOF
         per joint axis.
     where : a label for error messages (a file name), prefixed to them.
     """
@@ -279,7 +287,7 @@ class Rig:
                 raise TypeError(f"{at}: DOF {dof!r} must bind (joint name, axis), got {binding!r}")
             key = (binding[0], parse_axis(binding[1], where=f"{at}: DOF {dof!r}"))
             if key in by_axis:
-                raise DuplicateNameError(f"{at}: joint {key[0]!r} axis {'xyz'[key[1]]} is bound to "
+                raise DuplicateNameError(f"{at}: joint {key[0]!r} axis {AXIS_NAMES[key[1]]} is bound to "
                                          f"both {by_axis[key]!r} and {dof!r}")
             by_axis[key] = dof
             self.joint_bindings[dof] = key
@@ -417,6 +425,20 @@ class Rig:
         -------
         (T, J, 3) float64: a bound axis takes its DOF's value, the others ``base``.
         """
+        return self._joint_values(resolved, joint_names, base, rotation=True)
+
+    def joint_translations(self, resolved: np.ndarray,
+                           joint_names: Sequence[str]) -> np.ndarray | None:
+        """Joint translations (added to the joint offsets) in ``joint_names`` order.
+
+        Returns (T, J, 3) float64 (unbound axes 0), or None when no DOF binds a translation.
+        """
+        if not any(a >= 3 for _, a in self.joint_bindings.values()):
+            return None
+        return self._joint_values(resolved, joint_names, None, rotation=False)
+
+    def _joint_values(self, resolved: np.ndarray, joint_names: Sequence[str],
+                      base: np.ndarray | None, rotation: bool) -> np.ndarray:
         resolved = self._frames(resolved)
         key = tuple(joint_names)
         cached = self._joint_cache.get(key)
@@ -431,6 +453,8 @@ class Rig:
             ax = np.array([a for _, a in self.joint_bindings.values()], dtype=np.intp)
             cached = self._joint_cache[key] = (dof_idx, j_idx, ax)
         dof_idx, j_idx, ax = cached
+        keep = ax < 3 if rotation else ax >= 3
+        dof_idx, j_idx, ax = dof_idx[keep], j_idx[keep], ax[keep] % 3
         t, n = resolved.shape[0], len(key)
         if base is None:
             out = np.zeros((t, n, 3))
@@ -516,7 +540,8 @@ class Rig:
         if self.morph_bindings:
             out["morphs"] = dict(self.morph_bindings)
         if self.joint_bindings:
-            out["joints"] = {d: f"{j}.{'xyz'[a]}" for d, (j, a) in self.joint_bindings.items()}
+            out["joints"] = {d: f"{j}.{AXIS_NAMES[a]}"
+                             for d, (j, a) in self.joint_bindings.items()}
         return out
 
     @classmethod
@@ -590,10 +615,11 @@ class Rig:
         if not isinstance(raw_joints, Mapping):
             fail("expected [joints] entries dof = \"joint.axis\"", "joints")
         for dof, spec in raw_joints.items():
-            m = (re.fullmatch(r"(.+)\.(x|y|z|rx|ry|rz|0|1|2)", spec)
+            m = (re.fullmatch(r"(.+)\.(x|y|z|rx|ry|rz|tx|ty|tz|0|1|2)", spec)
                  if isinstance(spec, str) else None)
             if m is None:
-                fail(f"joint binding of {dof!r}: expected \"joint.axis\" with axis x, y or z, "
+                fail(f"joint binding of {dof!r}: expected \"joint.axis\" with axis x, y, z, "
+                     f"tx, ty or tz, "
                      f"got {spec!r}", "joints", dof)
             joints[dof] = (m.group(1), parse_axis(m.group(2)))
         return cls(DOFSet(dofs), groups, expressions, morphs, joints,

@@ -134,7 +134,8 @@ def test_rig(detail: int = 24) -> Character:
     jd = skeleton.dofs()
     dofs = DOFSet([DOF.morph(t.name) for t in targets] + list(jd) + [DOF("smile", 0.0, 0.0, 1.0,
                                                                         "control")])
-    joint_bindings = {d: (d.split(".")[0], ("rx", "ry", "rz").index(d.split(".")[1]))
+    joint_bindings = {d: (d.split(".")[0],
+                          ("rx", "ry", "rz", "tx", "ty", "tz").index(d.split(".")[1]))
                       for d in jd.names}
     rig = Rig(dofs, groups=[Group("smile", {"smile_L": 1.0, "smile_R": 1.0})],
               morph_bindings={t.name: t.name for t in targets}, joint_bindings=joint_bindings)

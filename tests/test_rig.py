@@ -201,8 +201,9 @@ def test_bad_groups_and_bindings():
     with pytest.raises(DuplicateNameError, match="joint 'j' axis y is bound to both"):
         Rig(dofs, joint_bindings={"a": ("j", 1), "b": ("j", "ry")})
     with pytest.raises(ValueError, match="expected an axis"):
-        Rig(dofs, joint_bindings={"a": ("j", 3)})
+        Rig(dofs, joint_bindings={"a": ("j", 6)})
     assert [parse_axis(a) for a in (0, 1, 2, "x", "Y", "rz")] == [0, 1, 2, 0, 1, 2]
+    assert [parse_axis(a) for a in (3, "tx", "TY", "tz")] == [3, 3, 4, 5]
 
 
 def test_non_finite_values_are_rejected_naming_the_dof():

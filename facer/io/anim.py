@@ -18,10 +18,14 @@ Targets:
   default rig gives a skeleton's DOFs);
 * with neither, joints are ``joint0``, ``joint1``, ... .
 
-Root translation drives DOFs ``<root>.tx|ty|tz`` when the character has them. facer's
-skeletons have no translation DOFs, so otherwise a root translation that moves (keys not all
-equal) is left out with a :class:`~facer.io.cse169.CSE169Warning`; a constant one is dropped
-quietly (it is the root's fixed offset).
+Root translation (channels 0, 1, 2) drives the DOFs ``<root>.tx|ty|tz``: the translation
+added to the root joint's offset (``L_root = T(offset + t) . Rz . Ry . Rx``, CONVENTIONS.md),
+which a skeleton's root has by default (:meth:`facer.skeleton.Skeleton.dofs`). The course's
+files key the root's position itself, so each translation channel is played as an offset
+from the root's ``.skel`` offset (the channel minus the offset) when the joints come from a
+``.skel`` or a character, and as is otherwise. A character whose rig has no such DOF (its root
+is fixed) leaves a moving root translation out with a
+:class:`~facer.io.cse169.CSE169Warning`; a constant one is dropped quietly.
 
 Keys, tangents (flat, linear, smooth, a slope) and extrapolation are the course's and map
 one to one onto :class:`~facer.channel.Channel`. The clip's range is the file's ``range``;
@@ -66,12 +70,14 @@ def read_anim_clip(path: PathArg, skel: PathArg | None = None,
     """Read an ``.anim`` into a :class:`~facer.clip.Clip` (targets: module docstring)."""
     path = Path(path)
     data = parse_anim(read_text(path, ".anim file"), path)
-    joint_names = None
+    joint_names = root_offset = None
     if character is None:
         skel_path = Path(skel) if skel is not None else find_skel(path)
         if skel_path is not None:
-            joint_names = list(read_skel(skel_path).names)
-    return anim_to_clip(data, character=character, joint_names=joint_names, fps=fps)
+            skeleton = read_skel(skel_path)
+            joint_names, root_offset = list(skeleton.names), skeleton.offsets[0]
+    return anim_to_clip(data, character=character, joint_names=joint_names, fps=fps,
+                        root_offset=root_offset)
 
 
 def _joint_targets(data: AnimData, character: Character | None,
@@ -116,25 +122,35 @@ def _joint_targets(data: AnimData, character: Character | None,
 
 def anim_to_clip(data: AnimData, character: Character | None = None,
                  joint_names: list[str] | None = None, fps: float = 30.0,
-                 name: str | None = None) -> Clip:
-    """Bind parsed ``.anim`` channels to DOFs (see the module docstring)."""
+                 name: str | None = None, root_offset=None) -> Clip:
+    """Bind parsed ``.anim`` channels to DOFs (see the module docstring).
+
+    root_offset : (3,) the root joint's ``.skel`` offset, subtracted from the root translation
+        channels (default: the character's root offset, else zeros).
+    """
     rotation_targets = _joint_targets(data, character, joint_names)
     root = (character.skeleton.names[0] if character is not None
             else (joint_dof_names(joint_names)[0] if joint_names else "joint0"))
     dof_names = set(character.dofs.names) if character is not None else None
+    if root_offset is None:
+        root_offset = (character.skeleton.offsets[0] if character is not None
+                       else (0.0, 0.0, 0.0))
     clip_channels = []
     moving_root = []
     for c, raw in enumerate(data.channels):
+        keys = raw.keys
         if c < 3:
             target = f"{root}.{_TRANSLATION[c]}"
-            if dof_names is None or target not in dof_names:
+            if dof_names is not None and target not in dof_names:
                 if len({k[1] for k in raw.keys}) > 1:
                     moving_root.append((c, raw))
                 continue
+            shift = float(root_offset[c])
+            keys = tuple((t, v - shift, a, b) for t, v, a, b in keys)
         else:
             target = rotation_targets[c - 3]
         try:
-            ch = Channel(raw.keys, raw.extrapolate, name=target)
+            ch = Channel(keys, raw.extrapolate, name=target)
         except ChannelKeyError as err:
             raise FormatError(f"channel {c}: {err.message}", data.path, raw.line) from None
         where = f"{data.path}:{raw.line}" if data.path and raw.line else data.path
@@ -142,8 +158,9 @@ def anim_to_clip(data: AnimData, character: Character | None = None,
     if moving_root:
         axes = ", ".join(_TRANSLATION[c][1] for c, _ in moving_root)
         line = moving_root[0][1].line
-        warnings.warn(f"{data.path}:{line}: the root translation ({axes}) moves, but there are "
-                      f"no DOFs {root}.tx/ty/tz to drive; it is left out", CSE169Warning,
+        warnings.warn(f"{data.path}:{line}: the root translation ({axes}) moves, but "
+                      f"{character.name!r} has no DOFs {root}.tx/ty/tz to drive (its root is "
+                      f"fixed); it is left out", CSE169Warning,
                       stacklevel=3)
     label = name if name is not None else (Path(data.path).stem if data.path else "anim")
     return Clip(clip_channels, fps=fps, range=data.range, loop=False, name=label,
