@@ -265,7 +265,10 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
     have_n = bool(faces) and bool(forms[:, 1].all())
     resolved = []
     for k, (raw_idx, what) in enumerate(((cv, "vertex"), (ct, "texture"), (cn, "normal"))):
-        c = np.array(raw_idx, dtype=np.int64)
+        try:
+            c = np.array(raw_idx, dtype=np.int64)
+        except OverflowError:           # an index beyond int64: out of range by any count
+            c = np.array([x if -2**62 < x < 2**62 else 2**62 for x in raw_idx], dtype=np.int64)
         count = np.repeat(counts[:, k], m)
         given = np.ones(len(c), bool) if k == 0 else np.repeat(forms[:, k - 1], m)
         r = np.where(c > 0, c - 1, count + c)
@@ -278,8 +281,8 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
             total = int(count[corner])
             raise _err(path, f_line[face],
                        f"{what} index out of range in corner {token.group()!r}: expected "
-                       f"1..{total} or -{total}..-1 ({total} defined so far), got {int(c[corner])}",
-                       token.start() + 1)
+                       f"1..{total} or -{total}..-1 ({total} defined so far), got "
+                       f"{raw_idx[corner]}", token.start() + 1)
         resolved.append(np.where(given, r, -1))
     # fan triangulation (0, i, i + 1) of every polygon, vectorised
     per_face = m - 2
@@ -371,72 +374,48 @@ def read_obj(path: PathArg) -> ObjMesh:
     return parse_obj(read_text(path, "OBJ file"), path)
 
 
-_V_RE = re.compile(r"^[ \t]*v[ \t]+([^\n#]*)", re.M)
-_VN_RE = re.compile(r"^[ \t]*vn[ \t]+([^\n#]*)", re.M)
-_FACE_START_RE = re.compile(r"\n[ \t]*f[ \t]")
-_LATE_VERTEX_RE = re.compile(r"\n[ \t]*vn?[ \t]")
-_CORNER_NORMAL_RE = re.compile(r"/[^\s/]*/")  # v//vn or v/vt/vn
-_THREE_RE = re.compile(r"^[ \t]*\S+[ \t]+\S+[ \t]+\S+[ \t]*$", re.M)
-
-
-def read_obj_points(path: PathArg) -> tuple[np.ndarray, np.ndarray | None, str | None, int]:
+def read_obj_points(path: PathArg) -> tuple[np.ndarray, np.ndarray | None, bytes | None, int]:
     """A fast read of a blendshape set's shape: ``(points, normals, faces, face_count)``.
 
     points : (n, 3), the ``v`` lines in order; normals : (n, 3) when there is one ``vn`` per
-    vertex and no face names them, else None; faces : the text from the first ``f`` line on
-    (topology is compared as text first and parsed only when the text differs; None when the
-    file uses line continuations); face_count : number of ``f`` lines.
-    Faces are not parsed.
+    vertex and no face names them, else None; faces : the bytes from the first ``f`` line on
+    (topology is compared as bytes first and parsed only when they differ; None when the
+    file uses line continuations); face_count : number of ``f`` lines. Faces are not parsed.
+    Numbers are parsed by numpy (:mod:`facer.io.objparse`); a file whose vertex lines are not
+    plain is read line by line, and a bad number is reported at its file:line:col.
     """
-    text = read_text(path, "OBJ file")
-    norm = text.replace("\r\n", "\n").replace("\r", "\n")
-    # faces usually follow all the vertices: split there, and read vertices from the head
-    if norm.startswith(("f ", "f\t")):
-        split = 0
-    else:
-        m = _FACE_START_RE.search(norm)
-        split = m.start() + 1 if m else len(norm)
-    head, tail = norm[:split], norm[split:]
-    if _LATE_VERTEX_RE.search(tail):  # vertices among the faces: read the whole text
-        head = norm
-    vlines = _V_RE.findall(head)
-    if not vlines:
-        raise FormatError("expected 'v' lines, got none (empty or not an OBJ file)", path)
-    face_count = len(_FACE_START_RE.findall("\n" + tail)) if tail else 0
-    faces = None if "\\\n" in norm else tail
-    points = _rows(vlines, path, "v", text)
-    normals = None
-    if "vn" in head:
-        vnlines = _VN_RE.findall(head)
-        if len(vnlines) == len(points) and not _CORNER_NORMAL_RE.search(tail):
-            normals = _rows(vnlines, path, "vn", text)
-    return points, normals, faces, face_count
+    from facer.io.objparse import read_obj_points as fast
+
+    return fast(path, line_parser=_vertex_lines_exactly)
 
 
-def _rows(lines: list[str], path, what: str, text: str) -> np.ndarray:
-    joined = "\n".join(lines)
-    if lines and len(_THREE_RE.findall(joined)) == len(lines):  # the common case: x y z
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)  # a bad number: size differs
-            flat = np.fromstring(joined, sep=" ")
-        if flat.size == 3 * len(lines) and np.isfinite(flat).all():
-            return flat.reshape(-1, 3)
-    rows = [ln.split() for ln in lines]
-    widths = {len(r) for r in rows}
-    if widths <= {3, 4, 6, 7} and len(widths) == 1:
-        try:
-            values = np.array(rows, dtype=np.float64)[:, :3]
-        except ValueError:
-            values = None
-        if values is not None and np.isfinite(values).all():
-            return values
-    # slow path: a bad or mixed line somewhere; parse properly for the error message
-    mesh_lines = _split_lines(text)
-    for lineno, raw in enumerate(mesh_lines, 1):
+def _vertex_lines_exactly(path: PathArg) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(points (n, 3), normals (k, 3) or None)`` of the ``v`` and ``vn`` lines, read line by
+    line (continuations joined, comments dropped); a bad line raises its located error."""
+    v: list[list[float]] = []
+    vn: list[list[float]] = []
+    lines = _split_lines(read_text(path, "OBJ file"))
+    i = 0
+    while i < len(lines):
+        raw = lines[i]
+        lineno = i + 1
+        i += 1
+        while raw.endswith("\\") and i < len(lines):
+            raw = raw[:-1] + " " + lines[i]
+            i += 1
         parts = raw.split("#", 1)[0].split()
-        if parts and parts[0] == what:
-            _floats(parts, 3, 7 if what == "v" else 3, path, lineno, what, raw)
-    return np.array([[float(x) for x in r[:3]] for r in rows], dtype=np.float64)
+        if not parts:
+            continue
+        if parts[0] == "v":
+            vals = _floats(parts, 3, 7, path, lineno, "v", raw)
+            if len(vals) not in (3, 4, 6, 7):
+                raise _err(path, lineno, f"expected 'v x y z [w]' or 'v x y z r g b', got "
+                                         f"{len(vals)} numbers")
+            v.append(vals[:3])
+        elif parts[0] == "vn":
+            vn.append(_floats(parts, 3, 3, path, lineno, "vn", raw))
+    points = np.array(v, dtype=np.float64).reshape(-1, 3)
+    return points, (np.array(vn, dtype=np.float64) if vn else None)
 
 
 # ==========================================================================================
