@@ -28,7 +28,7 @@ from facer.errors import (
 
 __all__ = ["DOF", "DOFSet", "Pose", "DOF_KINDS"]
 
-DOF_KINDS = ("morph", "joint", "channel", "control", "other")
+DOF_KINDS = ("morph", "joint", "channel", "control", "identity", "other")
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,9 @@ class DOF:
     name : unique within its DOFSet.
     default : the rest value (morph weights 0, joint angles the bind pose).
     min, max : the range; values outside are clamped.
-    kind : ``"morph" | "joint" | "channel" | "control" | "other"`` (informational).
+    kind : ``"morph" | "joint" | "channel" | "control" | "identity" | "other"``
+        (informational, except that AU maps may not drive ``"identity"`` DOFs: they change
+        who a face is, not what it does).
     """
 
     name: str

@@ -17,6 +17,7 @@ from collections.abc import Iterable
 from os import PathLike
 
 __all__ = [
+    "name_list",
     "FacerError",
     "ShapeError",
     "FormatError",
@@ -66,6 +67,15 @@ class FormatError(FacerError, ValueError):
         where = [p for p in (self.path, self.line, self.col) if p is not None]
         prefix = ":".join(str(p) for p in where)
         return f"{prefix}: {self.message}" if prefix else self.message
+
+
+def name_list(names: Iterable[str], limit: int = 6) -> str:
+    """Names for a message: all of them when there are ``limit`` or fewer, else the first
+    ``limit`` and the count (``"a.obj, b.obj, ... (158 in all)"``)."""
+    names = list(names)
+    if len(names) <= limit:
+        return ", ".join(names) or "(none)"
+    return ", ".join(names[:limit]) + f", ... ({len(names)} in all)"
 
 
 def _known_list(known: Iterable[str], limit: int = 40) -> str:

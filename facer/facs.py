@@ -625,6 +625,12 @@ class AUMap:
             where = self._where(first) or f"AU map {self.name}".rstrip()
             raise UnknownNameError("DOF", unknown, dofs.names,
                                    f"{where}: in [{first[0]}]")
+        for key, row in self._entries.items():
+            for dof in row:
+                if dofs[dof].kind == "identity":
+                    where = self._where((key, dof)) or f"AU map {self.name}".rstrip()
+                    raise FormatError(f"{where}: in [{key}]: {dof!r} is an identity DOF (it "
+                                      f"changes who the face is); expected expression DOFs")
 
     def matrix(self, au_keys: Sequence[str], dofs: DOFSet, missing: str = "error") -> np.ndarray:
         """Gains ``(A, K)`` float64: row ``a`` holds AU ``au_keys[a]``'s gains over ``dofs``.

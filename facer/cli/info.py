@@ -28,6 +28,8 @@ def register(subparsers) -> None:
     p.add_argument("file", nargs="?", metavar="FILE", help="face file or folder (default: the "
                    "built-in face)")
     p.add_argument("--json", action="store_true", help="print the description as JSON")
+    p.add_argument("--neutral", metavar="OBJ", help="the neutral of an OBJ set folder, when "
+                   "its name does not say so")
     p.add_argument("--all", action="store_true",
                    help="list every target and joint (default: the first 24 of each)")
     p.set_defaults(func=run)
@@ -55,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.file is None:
         print("facer info: building the built-in face ...", file=sys.stderr)
-    face = load_face(args.file)
+    face = load_face(args.file, neutral=args.neutral)
     info = describe_face(face, face_animations(args.file))
     info["file"] = args.file or "(built-in face)"
     if args.json:
@@ -69,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
         _wrap("vertices", f"{info['vertices']}"),
         _wrap("triangles", f"{info['triangles']} ({parts})"),
         _wrap("targets", f"{len(info['targets'])}: {_names(info['targets'], limit)}"),
+        *([_wrap("identity", f"{len(info['identity'])}: {_names(info['identity'], limit)}")]
+          if info.get("identity") else []),
         _wrap("DOFs", f"{info['dofs']}"),
         _wrap("joints", f"{len(info['joints'])}: {_names(info['joints'], limit)}"),
     ]

@@ -60,8 +60,19 @@ def face_kind(path: PathArg) -> tuple[str, Path]:
     return kind, p
 
 
-def load_face(path: PathArg | None = None):
-    """The :class:`~facer.character.Character` at ``path`` (see the module docstring)."""
+def load_face(path: PathArg | None = None, neutral: PathArg | None = None):
+    """The :class:`~facer.character.Character` at ``path`` (see the module docstring).
+
+    neutral : for an OBJ set folder, the neutral file (a name in the folder or a path),
+        when the set's naming rule (:func:`facer.io.obj.find_neutral`) does not find it.
+    """
+    if neutral is not None:
+        from facer.io.obj import load_obj_set
+
+        if path is None or not Path(path).is_dir():
+            raise FormatError(f"--neutral names the neutral of an OBJ set folder; expected "
+                              f"--face FOLDER, got {path or 'the built-in face'}", neutral)
+        return load_obj_set(path, neutral=neutral)
     if path is None:
         from facer.face import builtin_face
 
@@ -98,13 +109,14 @@ def describe_face(character, animations=()) -> dict:
     """What a face has, as plain data (what ``facer info`` prints).
 
     Keys: ``name``, ``vertices``, ``triangles``, ``parts`` {part: triangles}, ``targets``
-    (names), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
+    (expression target names), ``identity`` (identity DOF names, apart), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
     bilateral keys first), ``aus_missing`` (catalogue AUs it cannot play), ``animations``
     [{name, channels, span}].
     """
     from facer.facs import AU_CATALOGUE
 
     au_map = character.au_map
+    identity = [d.name for d in character.dofs if d.kind == "identity"]
     served, missing = [], []
     for number in sorted(AU_CATALOGUE):
         key = f"AU{number}"
@@ -119,7 +131,8 @@ def describe_face(character, animations=()) -> dict:
         "vertices": int(character.mesh.n_vertices),
         "triangles": int(len(character.mesh.triangles)),
         "parts": {k: int(len(v)) for k, v in character.mesh.parts.items()},
-        "targets": list(character.morphs.names),
+        "targets": [t for t in character.morphs.names if t not in identity],
+        "identity": identity,
         "dofs": len(character.dofs),
         "joints": [] if character.skeleton is None else list(character.skeleton.names),
         "aus": served,

@@ -22,12 +22,27 @@ Blendshape sets (:func:`read_obj_set`)::
     face/jawOpen.obj          one OBJ per expression, same vertex order
     face/mouthSmile_L.obj
 
-The neutral is the OBJ whose stem, compared without case, is ``neutral``, ``base``, ``basis``,
-``rest`` or ``default``, or ends with one of these after ``_``, ``-`` or ``.``
-(``head_neutral.obj``); exactly one must match, or pass ``neutral=`` explicitly. A prefix before
-that word (``head_``) is removed from the shape names (``head_jawOpen.obj`` -> ``jawOpen``).
+The neutral is the OBJ whose stem holds one of the words ``neutral``, ``base``, ``basis``,
+``rest`` or ``default`` (without case; words are separated by ``_``, ``-``, ``.``, blanks and
+lower-to-upper case changes): ``neutral.obj``, ``head_neutral.obj``,
+``generic_neutral_mesh.obj``, ``headNeutral.obj``. When several stems match, the one with the
+word earliest in that list wins (``neutral`` before ``base``); a tie is refused, and
+``neutral=`` names the file outright. When the word ends the stem, the part before it
+(``head_``) is a prefix removed from the shape names (``head_jawOpen.obj`` -> ``jawOpen``).
 Every shape must have the neutral's vertex count; when it has faces they must be the
 neutral's. Deltas ``shape - neutral`` are kept where they exceed ``tol``.
+
+Identity shapes (:data:`IDENTITY_RULE`): a shape whose name starts with ``identity`` (without
+case: ``identity000.obj``, ``Identity_12.obj``) changes who the face is, not what it does. It
+is kept apart from the expressions (``ObjSet.identity``), loaded as a DOF of kind
+``"identity"`` (range -3..3, 1 is the shape as published) that no AU map, preset or emotion
+drives, and listed on its own by ``facer info``.
+
+Parts and transparency: ``usemtl`` names become parts by :func:`canonical_part`. A
+``mtllib`` file beside the OBJ gives each material's opacity (``d``, else ``1 - Tr``) and
+diffuse colour (``Kd``); without them, the transparent layers of published eye rigs are known
+by name (:data:`TRANSPARENT_PARTS`: cornea, tear film / lacrimal fluid, eye blend, eye
+occlusion, eyelash cards) and drawn see-through, so none of them hides an iris.
 """
 
 from __future__ import annotations
@@ -59,9 +74,22 @@ __all__ = [
     "shape_names",
     "load_obj_set",
     "NEUTRAL_WORDS",
+    "IDENTITY_RULE",
+    "TRANSPARENT_PARTS",
 ]
 
 NEUTRAL_WORDS = ("neutral", "base", "basis", "rest", "default")
+#: a shape is an identity shape when its name matches this (case ignored)
+IDENTITY_RULE = re.compile(r"identity", re.I)
+#: see-through layers known by name: part -> (opacity, sRGB colour 0..1)
+TRANSPARENT_PARTS = {
+    "cornea": (0.15, (1.0, 1.0, 1.0)),
+    "tear_film": (0.1, (0.9, 0.9, 0.95)),
+    "eye_blend": (0.2, (0.8, 0.7, 0.68)),
+    "eye_occlusion": (0.25, (0.35, 0.25, 0.22)),
+    "eyelashes": (0.55, (0.08, 0.06, 0.05)),
+}
+_WORD_RE = re.compile(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|[0-9]+")
 _IGNORED = {"g", "o", "s", "mtllib", "l", "p", "vp", "cstype", "deg", "bmat", "step", "curv",
             "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con", "mg", "bevel",
             "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech"}
@@ -85,6 +113,7 @@ class ObjMesh:
     parts : {material name: (m_p,) triangle indices} from ``usemtl`` (empty when none)
     normals_from : ``"file"`` or ``"faces"``
     face_count : number of ``f`` lines (polygons before triangulation)
+    mtllibs : the ``mtllib`` file names as written (relative to the OBJ's folder)
     """
 
     points: np.ndarray
@@ -95,6 +124,7 @@ class ObjMesh:
     normals_from: str = "faces"
     face_count: int = 0
     path: str | None = None
+    mtllibs: tuple[str, ...] = ()
 
 
 def _err(path, line, message, col=None) -> FormatError:
@@ -193,6 +223,7 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
     part_names: list[str] = []
     part = -1
     unknown: dict[str, int] = {}
+    mtllibs: list[str] = []
     lines = _split_lines(text)
     i = 0
     while i < len(lines):
@@ -246,6 +277,8 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
             if name not in part_names:
                 part_names.append(name)
             part = part_names.index(name)
+        elif kw == "mtllib":
+            mtllibs.append(raw.split(None, 1)[1].strip() if len(parts) > 1 else "")
         elif kw in _IGNORED:
             continue
         else:
@@ -345,7 +378,8 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
             sel = np.flatnonzero(tp == k)
             if sel.size:
                 parts_out[name] = sel
-    return ObjMesh(points, normals, uv, triangles, parts_out, normals_from, faces, path)
+    return ObjMesh(points, normals, uv, triangles, parts_out, normals_from, faces, path,
+                   tuple(m for m in mtllibs if m))
 
 
 def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -429,6 +463,7 @@ class ObjSet:
     names : shape names in order (file stems with the set's prefix removed)
     points : {name: (n, 3) float64}; normals : {name: (n, 3) or None}
     paths : {name: file}
+    identity : the names (among ``names``) of identity shapes (:data:`IDENTITY_RULE`)
     """
 
     neutral: ObjMesh
@@ -436,6 +471,7 @@ class ObjSet:
     points: dict[str, np.ndarray]
     normals: dict[str, np.ndarray | None]
     paths: dict[str, str]
+    identity: tuple[str, ...] = ()
 
     def targets(self, tol: float = 1e-6):
         """Sparse :class:`~facer.morph.MorphTarget` per shape (deltas above ``tol``).
@@ -467,35 +503,50 @@ class ObjSet:
         return out
 
 
+def _stem_words(stem: str) -> list[str]:
+    """Lower-case words of a file stem: split at ``_ - .`` and blanks, and at case changes."""
+    return [w.lower() for part in re.split(r"[_\-.\s]+", stem) for w in _WORD_RE.findall(part)]
+
+
 def find_neutral(paths: Sequence[PathArg]) -> tuple[Path, str]:
     """The neutral among OBJ ``paths`` and the prefix to strip from shape names.
 
-    See the module docstring for the rule; raises :class:`FormatError` listing the files when
-    none or several match.
+    See the module docstring for the rule; raises :class:`FormatError` naming the first few
+    files and their count when none or several match.
     """
-    hits = []
+    from facer.errors import name_list
+
+    best: dict[int, list[Path]] = {}
     for p in map(Path, paths):
-        stem = p.stem
-        low = stem.lower()
-        for word in NEUTRAL_WORDS:
-            if low == word:
-                hits.append((p, ""))
-                break
-            for sep in "_-.":
-                if low.endswith(sep + word):
-                    hits.append((p, stem[: len(stem) - len(word)]))
-                    break
-            else:
-                continue
-            break
-    names = ", ".join(sorted(Path(p).name for p in paths))
-    if not hits:
-        raise FormatError(f"expected one neutral OBJ (stem {', '.join(NEUTRAL_WORDS)} or "
-                          f"ending in _neutral ...), got none among: {names}")
+        words = _stem_words(p.stem)
+        ranks = [NEUTRAL_WORDS.index(w) for w in words if w in NEUTRAL_WORDS]
+        if ranks:
+            best.setdefault(min(ranks), []).append(p)
+    if not best:
+        names = name_list(sorted(Path(p).name for p in paths))
+        raise FormatError(f"expected a neutral OBJ (a stem with the word "
+                          f"{', '.join(NEUTRAL_WORDS)}: neutral.obj, head_neutral.obj, "
+                          f"generic_neutral_mesh.obj), got none among {names}; pass --neutral "
+                          f"FILE to name it")
+    hits = best[min(best)]
     if len(hits) > 1:
-        raise FormatError("expected one neutral OBJ, got several: "
-                          f"{', '.join(sorted(h[0].name for h in hits))}; pass neutral= to choose")
-    return hits[0]
+        raise FormatError(f"expected one neutral OBJ, got several: "
+                          f"{name_list(sorted(h.name for h in hits))}; pass --neutral FILE to "
+                          f"choose")
+    return hits[0], _prefix(hits[0])
+
+
+def _prefix(neutral: Path) -> str:
+    """The shape-name prefix a neutral's stem gives: what comes before a final neutral word
+    (``head_`` of ``head_neutral``), else none."""
+    stem = neutral.stem
+    low = stem.lower()
+    for word in NEUTRAL_WORDS:
+        if low.endswith(word) and len(stem) > len(word):
+            before = stem[:-len(word)]
+            if before[-1] in "_-." or (before[-1].islower() and stem[-len(word)].isupper()):
+                return before
+    return ""
 
 
 def read_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = None,
@@ -518,11 +569,7 @@ def read_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
         neutral_path = Path(neutral)
         if folder is not None and not neutral_path.is_absolute() and not neutral_path.exists():
             neutral_path = folder / neutral_path
-        prefix = ""
-        for word in NEUTRAL_WORDS:
-            for sep in "_-.":
-                if neutral_path.stem.lower().endswith(sep + word):
-                    prefix = neutral_path.stem[: -len(word)]
+        prefix = _prefix(neutral_path)
     else:
         if not files:
             raise FormatError("expected OBJ files in the folder, got none", folder)
@@ -563,13 +610,16 @@ def read_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
         points[name] = pts
         normals[name] = nrm
         paths[name] = str(p)
-    return ObjSet(base, tuple(names), points, normals, paths)
+    identity = tuple(n for n in names if IDENTITY_RULE.match(n))
+    return ObjSet(base, tuple(names), points, normals, paths, identity)
 
 
 # ==========================================================================================
 # blendshape set -> Character
 # ==========================================================================================
 _PART_WORDS = (
+    ("occlusion", "eye_occlusion"), ("lacrimal", "tear_film"), ("tear", "tear_film"),
+    ("eyeblend", "eye_blend"), ("eye_blend", "eye_blend"), ("eye blend", "eye_blend"),
     ("pupil", "pupil"), ("iris", "iris"), ("cornea", "cornea"), ("lash", "eyelashes"),
     ("brow", "brows"), ("sclera", "sclera"), ("eyeball", "sclera"), ("eye", "sclera"),
     ("teeth", "teeth"), ("tooth", "teeth"), ("gum", "gums"), ("tongue", "tongue"),
@@ -580,7 +630,8 @@ _PART_WORDS = (
 def canonical_part(material: str) -> str:
     """The mesh part of a material name, in the renderer's vocabulary.
 
-    Matched by words in the name, ignoring case, first match wins: pupil, iris, cornea,
+    Matched by words in the name, ignoring case, first match wins: occlusion (eye_occlusion),
+    lacrimal / tear (tear_film), eye blend (eye_blend), pupil, iris, cornea,
     lash (eyelashes), brow (brows), sclera / eyeball / eye (sclera), teeth / tooth, gum (gums),
     tongue, lip (lips), mouth / oral (mouth), hair; anything else (``Material.001``, ``head``)
     is skin. ``Eye_L_Mat`` -> sclera, ``EyebrowMat`` -> brows, ``teethLower`` -> teeth.
@@ -619,34 +670,9 @@ def shape_names(names: Sequence[str]) -> dict[str, str]:
 
 
 def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = None,
-                 tol: float = 1e-6, name: str | None = None):
-    """A :class:`~facer.character.Character` from an OBJ blendshape set.
+                 tol: float = 1e-6, name: str | None = None, cache: bool = True):
+    """A :class:`~facer.character.Character` from an OBJ blendshape set; see
+    :func:`facer.io.objload.load_obj_set` (parts, transparency, identity DOFs, the cache)."""
+    from facer.io.objload import load_obj_set as load
 
-    One morph DOF (0..1) per shape, named by :func:`shape_names` (ARKit spellings normalised),
-    parts from the neutral's materials via :func:`canonical_part`, and, when shapes carry ARKit
-    names, the AU map of ``presets/au/arkit52.toml`` (:func:`facer.io.arkit.arkit_au_entries`),
-    so every FACS code, emotion preset and the emotion plane play on the face. The character is
-    named after the folder.
-    """
-    from facer.character import Character, Mesh
-    from facer.facs import AUMap
-    from facer.io.arkit import arkit_au_entries
-    from facer.morph import MorphSet, MorphTarget
-
-    objs = read_obj_set(source, neutral)
-    base = objs.neutral
-    renamed = shape_names(objs.names)
-    targets = [MorphTarget(renamed[t.name], t.indices, t.positions, t.normals)
-               for t in objs.targets(tol)]
-    parts: dict[str, list[np.ndarray]] = {}
-    for material, tris in base.parts.items():
-        parts.setdefault(canonical_part(material), []).append(tris)
-    mesh = Mesh(base.points, base.normals, base.triangles, base.uv,
-                {k: np.sort(np.concatenate(v)) for k, v in parts.items()})
-    morphs = MorphSet(base.points, base.normals, targets)
-    entries = arkit_au_entries([t.name for t in targets])
-    au_map = AUMap(entries, name="arkit52") if entries else None
-    if name is None:
-        src = Path(source) if isinstance(source, (str, PathLike)) else Path(base.path).parent
-        name = src.name
-    return Character(name, mesh, morphs, rig=None, au_map=au_map)
+    return load(source, neutral, tol=tol, name=name, cache=cache)

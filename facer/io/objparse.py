@@ -122,16 +122,17 @@ def parse_numbers(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     frac = np.where(has_dot, m_len - dot_off - 1, 0)
     # mantissas: one block per layout (length, place of the point)
     mant = np.zeros(n)
-    m_len_c = np.minimum(m_len, 40)
-    layout = m_len_c * 64 + dot_off + 1
+    short = np.flatnonzero(m_len <= 40)        # longer ones are converted by float()
+    layout = m_len[short] * 64 + dot_off[short] + 1
     kinds, inverse = np.unique(layout, return_inverse=True)
     order = np.argsort(inverse, kind="stable")
     bounds = np.searchsorted(inverse[order], np.arange(kinds.size + 1))
     for g, key in enumerate(kinds):
         length, point = int(key // 64), int(key % 64) - 1
-        which = order[bounds[g]:bounds[g + 1]]
+        which = short[order[bounds[g]:bounds[g + 1]]]
         digits_right = np.arange(length)[::-1] - (np.arange(length) < point)
-        weights = np.where(np.arange(length) == point, 0.0, 10.0 ** np.maximum(digits_right, 0))
+        weights = np.where(np.arange(length) == point, 0.0,
+                           10.0 ** np.maximum(digits_right, 0))
         block = dig[m_start[which, None] + np.arange(length)]
         if point >= 0:
             block[:, point] = 0

@@ -19,12 +19,10 @@ __all__ = ["cache_file", "load_array", "save_array"]
 
 def cache_file(prefix: str, digest: hashlib._Hash, length: int = 20) -> Path | None:
     """``<cache dir>/<prefix>-<hex digest>.npy``, or None when caching is off."""
-    root = os.environ.get("FACER_CACHE_DIR")
-    if root == "":
-        return None
-    base = Path(root) if root else Path(os.environ.get("XDG_CACHE_HOME") or
-                                        Path.home() / ".cache") / "facer"
-    return base / f"{prefix}-{digest.hexdigest()[:length]}.npy"
+    from facer.io.facecache import cache_root
+
+    base = cache_root()
+    return None if base is None else base / f"{prefix}-{digest.hexdigest()[:length]}.npy"
 
 
 def load_array(path: Path | None, shape: tuple[int, ...], dtype) -> np.ndarray | None:

@@ -152,14 +152,17 @@ def test_obj_set_prefix_and_neutral_rule(tmp_path):
 def test_obj_set_neutral_errors(tmp_path):
     folder = write_set(tmp_path / "none", {"a": GRID}, neutral_name="b")
     (folder / "b.obj").rename(folder / "c.obj")
-    with pytest.raises(FormatError, match="expected one neutral OBJ .* got none among: a.obj, c.obj"):
+    with pytest.raises(FormatError, match="expected a neutral OBJ .* got none among a.obj, c.obj"):
         read_obj_set(folder)
     (folder / "base.obj").write_text(obj_text(GRID))
-    (folder / "neutral.obj").write_text(obj_text(GRID))
-    with pytest.raises(FormatError, match="got several: base.obj, neutral.obj"):
+    (folder / "head_base.obj").write_text(obj_text(GRID))
+    with pytest.raises(FormatError, match="got several: base.obj, head_base.obj"):
         read_obj_set(folder)
-    objs = read_obj_set(folder, neutral="neutral.obj")
+    objs = read_obj_set(folder, neutral="head_base.obj")
     assert set(objs.names) == {"a", "c", "base"}
+    # 'neutral' outranks 'base'
+    (folder / "neutral.obj").write_text(obj_text(GRID))
+    assert find_neutral(sorted(folder.glob("*.obj")))[0].name == "neutral.obj"
 
 
 def test_obj_set_mismatched_vertex_count_names_shape_and_counts(tmp_path):
