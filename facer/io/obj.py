@@ -204,9 +204,46 @@ def _corner_error(raw: str, path, line: int):
     raise _err(path, line, "expected face corners")  # not reached: the caller saw an error
 
 
-def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
-    """Parse OBJ text into an :class:`ObjMesh` (see the module docstring for the rules)."""
+def _fast_arrays(text: str) -> dict[str, np.ndarray] | None:
+    """``{"v": (n, 3), "vt": (t, 2), "vn": (k, 3)}`` read by :mod:`facer.io.objparse`, or
+    None when the text is not plain enough for it (the line loop then reads everything)."""
+    from facer.io.objparse import _INDENTED_V_RE, _parse_block, vertex_block
+
+    if "\\" in text:
+        return None
+    data = text.encode("utf-8", "surrogateescape")
+    if b"\r" in data:
+        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    if (b"\n " in data or b"\n\t" in data) and _INDENTED_V_RE.search(data):
+        return None
+    out = {}
+    for key, cols in (("v", 3), ("vt", 2), ("vn", 3)):
+        block = vertex_block(data, key.encode())
+        if key == "vt" and block:
+            try:
+                rows = np.loadtxt(__import__("io").BytesIO(block), usecols=(1, 2),
+                                  comments="#", ndmin=2)
+            except ValueError:
+                return None
+            if not np.isfinite(rows).all():
+                return None
+        else:
+            rows = _parse_block(block)
+            if rows is None:
+                return None
+        out[key] = rows.reshape(-1, cols)
+    return out
+
+
+def parse_obj(text: str, path: PathArg | None = None, _fast: bool = True) -> ObjMesh:
+    """Parse OBJ text into an :class:`ObjMesh` (see the module docstring for the rules).
+
+    ``v``/``vt``/``vn`` lines of plain files are read by numpy (:mod:`facer.io.objparse`);
+    the rest, and every line of a file that is not plain, by a loop over the lines.
+    """
     path = None if path is None else str(path)
+    fast = _fast_arrays(text) if _fast else None
+    counts = [0, 0, 0]                      # v, vt, vn lines so far
     v: list[list[float]] = []
     vt: list[list[float]] = []
     vn: list[list[float]] = []
@@ -233,6 +270,11 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
         while raw.endswith("\\") and i < len(lines):
             raw = raw[:-1] + " " + lines[i]
             i += 1
+        if fast is not None and raw[:1] == "v":          # read by numpy: only counted
+            kind = {" ": 0, "\t": 0, "t": 1, "n": 2}.get(raw[1:2])
+            if kind is not None and (kind == 0 or raw[2:3] in (" ", "\t")):
+                counts[kind] += 1
+                continue
         hash_at = raw.find("#")
         if hash_at >= 0:
             raw = raw[:hash_at]
@@ -241,14 +283,17 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
             continue
         kw = parts[0]
         if kw == "v":
+            counts[0] += 1
             vals = _floats(parts, 3, 7, path, lineno, "v", raw)
             if len(vals) not in (3, 4, 6, 7):
                 raise _err(path, lineno, f"expected 'v x y z [w]' or 'v x y z r g b', got "
                                          f"{len(vals)} numbers")
             v.append(vals[:3])
         elif kw == "vn":
+            counts[2] += 1
             vn.append(_floats(parts, 3, 3, path, lineno, "vn", raw))
         elif kw == "vt":
+            counts[1] += 1
             uvw = _floats(parts, 1, 3, path, lineno, "vt", raw)
             vt.append((uvw + [0.0])[:2])
         elif kw == "f":
@@ -269,7 +314,7 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
             f_line.append(lineno)
             f_raw.append(raw)
             f_corners.append(len(corners))
-            f_counts.append((len(v), len(vt), len(vn)))
+            f_counts.append(tuple(counts))
             f_form.append(form)
             f_part.append(part)
         elif kw == "usemtl":
@@ -286,9 +331,13 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
     for kw, lineno in unknown.items():
         warnings.warn(f"{path or '<text>'}:{lineno}: unknown OBJ keyword {kw!r} ignored",
                       ObjWarning, stacklevel=2)
-    if not v:
+    if fast is not None:
+        if (len(fast["v"]), len(fast["vt"]), len(fast["vn"])) != tuple(counts) or v or vt or vn:
+            return parse_obj(text, path, _fast=False)   # a line numpy did not see alike
+        v, vt, vn = fast["v"], fast["vt"], fast["vn"]
+    if not counts[0]:
         raise FormatError("expected 'v' lines, got none (empty or not an OBJ file)", path)
-    points = np.array(v, dtype=np.float64)
+    points = np.array(v, dtype=np.float64).reshape(-1, 3)
     n = len(points)
     faces = len(f_line)
     m = np.array(f_corners, dtype=np.int64)
@@ -331,7 +380,7 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
     # normals
     normals_from = "faces"
     normals = None
-    if vn and tri_n is not None and len(tri_n):
+    if len(vn) and tri_n is not None and len(tri_n):
         tn = tri_n.reshape(-1)
         acc = np.zeros((n, 3))
         np.add.at(acc, triangles.reshape(-1), np.asarray(vn, dtype=np.float64)[tn])
@@ -344,7 +393,7 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
         else:
             normals = acc / np.where(missing, 1.0, length)[:, None]
             normals_from = "file"
-    elif vn and len(vn) == n and not forms[:, 1].any():
+    elif len(vn) and len(vn) == n and not forms[:, 1].any():
         normals = np.asarray(vn, dtype=np.float64)
         length = np.linalg.norm(normals, axis=1, keepdims=True)
         normals = normals / np.where(length < 1e-12, 1.0, length)
@@ -353,7 +402,7 @@ def parse_obj(text: str, path: PathArg | None = None) -> ObjMesh:
         normals = vertex_normals(points, triangles)
     # texture coordinates
     uv = None
-    if vt and tri_t is not None and len(tri_t):
+    if len(vt) and tri_t is not None and len(tri_t):
         tt = tri_t.reshape(-1)
         corners_v = triangles.reshape(-1)
         uvs = np.asarray(vt, dtype=np.float64)[:, :2]

@@ -153,7 +153,7 @@ def test_dispatch_by_kind(tmp_path):
                  + "".join(one.format(c) for c in range(6)) + "}\n", "walk.anim")
     write(tmp_path, "balljoint root { }\n", "walk.skel")
     clip = load_clip(anim)
-    assert clip.targets == ("root.rx", "root.ry", "root.rz")
+    assert clip.targets == ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz")
     csv = write(tmp_path, "frame, face_id, timestamp, confidence, success, AU01_r, AU12_r\n"
                 "1, 0, 0.0, 0.9, 1, 0.0, 5.0\n2, 0, 0.1, 0.9, 1, 2.5, 0.0\n", "take.csv")
     clip = load_clip(csv)

@@ -13,7 +13,6 @@ from hypothesis import strategies as st
 from facer.errors import FormatError
 from facer.io.faces import describe_face, load_face
 from facer.io.obj import find_neutral, load_obj_set, parse_obj, read_obj_points, read_obj_set
-from facer.io.objparse import parse_numbers
 
 # two quads and four triangles on six materials, as an eye rig ships them
 PTS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0],
@@ -163,22 +162,17 @@ def test_cached_set_is_read_back_and_refreshed_when_a_file_changes(tmp_path, mon
     assert load_obj_set(folder).morphs.names == edited.morphs.names
 
 
-# -- the numpy vertex parser --------------------------------------------------------------
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.floats(allow_nan=False, allow_infinity=False, width=64), min_size=1,
-                max_size=40),
+# -- the numpy vertex reader ---------------------------------------------------------------
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-1e300, 1e300)] * 3),
+                min_size=1, max_size=30),
        st.sampled_from(["{:.6f}", "{!r}", "{:.3e}", "{:+.9g}", "{:g}", "{:.0f}", "{:E}"]))
-def test_parse_numbers_equals_float(values, fmt):
-    text = " ".join(fmt.format(v) for v in values).encode()
-    got = parse_numbers(np.frombuffer(text, np.uint8))
-    assert got is not None
-    np.testing.assert_array_equal(got[0], [float(t) for t in text.split()])
-
-
-@pytest.mark.parametrize("bad", [b"1.2.3", b"--1", b"1e", b"abc", b"1-2", b"e5", b".", b"1e+",
-                                 b"+", b"1e5e", b"nan", b"inf", b"0x10", b"1,5"])
-def test_parse_numbers_leaves_non_decimals_to_the_line_parser(bad):
-    assert parse_numbers(np.frombuffer(b"1 " + bad + b" 3", np.uint8)) is None
+def test_fast_points_equal_float(tmp_path_factory, rows, fmt):
+    p = tmp_path_factory.mktemp("h") / "s.obj"
+    text = "".join("v " + " ".join(fmt.format(x) for x in r) + "\n" for r in rows)
+    p.write_text(text + "vt 0 0\nf 1 1 1\n")
+    points = read_obj_points(p)[0]
+    np.testing.assert_array_equal(points, [[float(fmt.format(x)) for x in r] for r in rows])
 
 
 @pytest.mark.parametrize("body", [
@@ -200,6 +194,8 @@ def test_fast_points_equal_the_line_parser(tmp_path, body):
     ("v 1 abc 3", 5, "got 'abc'"),
     ("v 1 2 1e999", 7, "got '1e999'"),
     ("v 1 2", None, "expected 3 to 7 numbers"),
+    ("v 1 nan 3", 5, "got 'nan'"),
+    ("v 1.2.3 0 3", 3, "got '1.2.3'"),
 ])
 def test_bad_vertex_in_a_shape_is_located(tmp_path, line, col, fragment):
     p = tmp_path / "s.obj"
