@@ -241,8 +241,16 @@ def _clip(table: _Table, times: np.ndarray, good: np.ndarray,
 # OpenFace
 # ------------------------------------------------------------------------------------------
 
-def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge") -> Clip:
-    """An OpenFace 2.x or 1.x FeatureExtraction CSV as a clip of AU channels."""
+def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge", *,
+                  pose: bool = True, gaze: bool = True, translation: bool = False,
+                  full_scale: Mapping[int, float] | None = None, root: str = "root",
+                  translation_scale: float = 0.1) -> Clip:
+    """An OpenFace 2.x or 1.x FeatureExtraction CSV as a clip of AU channels.
+
+    pose, gaze : play ``pose_Rx/Ry/Rz`` as AU51-56 and ``gaze_angle_x/y`` as AU61-64
+        (:mod:`facer.io.headpose`); translation : ``pose_Tx/Ty/Tz`` to ``<root>.tx|ty|tz``
+        (else ``pose_Tz`` to AU57/58); full_scale : {AU: radians at intensity 1}.
+    """
     table = _read_table(path)
     fmt = sniff(table.names)
     if fmt not in ("openface2", "openface1"):
@@ -271,7 +279,51 @@ def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge
         m = _OPENFACE_AU.fullmatch(name)
         if m:
             channels[f"AU{int(m.group(1))}"] = (table.numbers(i, "intensity 0..5") / 5.0, i)
+    channels.update(_head_channels(table, good, ("pose_Rx", "pose_Ry", "pose_Rz"), 1.0,
+                                   pose, gaze, translation, full_scale, root,
+                                   translation_scale))
     return _clip(table, times, good, channels, gaps, Path(path).stem)
+
+
+def _head_channels(table: _Table, good: np.ndarray, rotation: tuple[str, str, str],
+                   to_radians: float, pose: bool, gaze: bool, translation: bool,
+                   full_scale: Mapping[int, float] | None, root: str,
+                   translation_scale: float) -> dict[str, tuple[np.ndarray, int]]:
+    """Head pose, gaze and position columns -> channels (:mod:`facer.io.headpose`)."""
+    from facer.io import headpose
+
+    scale = dict(headpose.NOMINAL_FULL_SCALE)
+    scale.update(full_scale or {})
+    out: dict[str, tuple[np.ndarray, int]] = {}
+
+    def columns(names):
+        idx = [table.column(n) for n in names]
+        if any(i is None for i in idx):
+            return None
+        unit = "degrees" if to_radians != 1.0 else "radians"
+        what = "millimetres" if names[0].startswith("pose_T") else unit
+        values = np.stack([np.nan_to_num(table.numbers(i, what, allow_empty=True))
+                           for i in idx], 1)
+        return values, idx[0]
+
+    head = None
+    rot = columns(rotation)
+    if rot is not None and pose:
+        head = headpose.camera_rotation_to_face(rot[0] * to_radians)
+        for key, v in headpose.head_aus(head, scale).items():
+            out[key] = (v, rot[1])
+    g = columns(("gaze_angle_x", "gaze_angle_y"))
+    if g is not None and gaze:
+        for key, v in headpose.gaze_aus(g[0][:, 0], g[0][:, 1], scale, head).items():
+            out[key] = (v, g[1])
+    t = columns(("pose_Tx", "pose_Ty", "pose_Tz"))
+    if t is not None and translation:
+        for key, v in headpose.translation_dofs(t[0], good, root, translation_scale).items():
+            out[key] = (v, t[1])
+    elif t is not None and pose:
+        for key, v in headpose.forward_aus(t[0][:, 2], good).items():
+            out[key] = (v, t[1] + 2)
+    return out
 
 
 # ------------------------------------------------------------------------------------------
@@ -288,8 +340,12 @@ def _clock_seconds(text: str) -> float:
     return seconds
 
 
-def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge") -> Clip:
-    """A Py-Feat CSV as a clip of AU channels (AU columns 0..1)."""
+def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge", *,
+                pose: bool = True, full_scale: Mapping[int, float] | None = None,
+                **_ignored) -> Clip:
+    """A Py-Feat CSV as a clip of AU channels (AU columns 0..1); with ``pose``, the
+    ``Pitch, Yaw, Roll`` columns (degrees) as AU51-56 (:mod:`facer.io.headpose`). Py-Feat
+    writes no gaze or head position, so ``gaze`` and ``translation`` have nothing to play."""
     table = _read_table(path)
     au_cols = [(i, f"AU{int(m.group(1))}") for i, n in enumerate(table.names)
                if (m := _PYFEAT_AU.fullmatch(n))]
@@ -327,6 +383,8 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge") -> Clip:
                    [table.lines[r] for r in rows])
     times, good = times[rows], good[rows]
     channels = {key: (np.nan_to_num(values[key][rows]), i) for i, key in au_cols}
+    channels.update(_head_channels(table, good, ("Pitch", "Yaw", "Roll"), math.pi / 180.0,
+                                   pose, False, False, full_scale, "root", 0.1))
     return _clip(table, times, good, channels, gaps, Path(path).stem)
 
 
@@ -426,21 +484,11 @@ def read_livelink(path: PathArg, table: Mapping[str, Mapping[str, float]] | None
 # ------------------------------------------------------------------------------------------
 
 def _head_full_scale(character: Character) -> dict[int, float]:
-    """{head AU: radians at intensity 1} from a character's AU map: the sum of the AU's joint
-    gains (a head turn shared by neck and head joints turns the head by their sum)."""
-    out = {}
-    au_map = character.au_map
-    if au_map is None:
-        return out
-    kinds = {d.name: d.kind for d in character.dofs}
-    for number in NOMINAL_FULL_SCALE:
-        key = f"AU{number}"
-        if key not in au_map:
-            continue
-        gains = [abs(g) for dof, g in au_map.gains(key).items() if kinds.get(dof) == "joint"]
-        if gains and sum(gains) > 0:
-            out[number] = sum(gains)
-    return out
+    """{head or eye AU: radians at intensity 1} from a character's AU map
+    (:func:`facer.io.headpose.full_scale_of`)."""
+    from facer.io.headpose import full_scale_of
+
+    return full_scale_of(character)
 
 
 def load_capture(path: PathArg, character: Character | None = None, *,
@@ -462,21 +510,27 @@ def load_capture(path: PathArg, character: Character | None = None, *,
         from facer.errors import UnknownNameError
 
         raise UnknownNameError("capture format", [format], FORMATS)
+    if character is not None and "full_scale" not in options:
+        options["full_scale"] = _head_full_scale(character)
     if format in ("openface2", "openface1"):
+        if character is not None and character.skeleton is not None:
+            options.setdefault("root", character.skeleton.names[0])
         clip = read_openface(path, **options)
     elif format == "pyfeat":
         clip = read_pyfeat(path, **options)
     else:
-        if character is not None and "full_scale" not in options:
-            options["full_scale"] = _head_full_scale(character)
+        for key in ("pose", "gaze", "translation"):
+            options.pop(key, None)
         clip = read_livelink(path, **options)
     if character is None:
         return clip
     if character.au_map is None:
         raise FormatError(f"a capture drives AUs; character {character.name!r} has no AU map",
                           path)
-    served = [c for c in clip.channels if c.name in character.au_map]
-    dropped = [c.name for c in clip.channels if c.name not in character.au_map]
+    playable = {c.name for c in clip.channels
+                if c.name in character.au_map or c.name in character.dofs}
+    served = [c for c in clip.channels if c.name in playable]
+    dropped = [c.name for c in clip.channels if c.name not in playable]
     if dropped:
         warnings.warn(f"{path}: character {character.name!r} has no AU map entry for "
                       f"{', '.join(dropped)}; those channels are left out",
