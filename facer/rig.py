@@ -287,8 +287,8 @@ class Rig:
                 raise TypeError(f"{at}: DOF {dof!r} must bind (joint name, axis), got {binding!r}")
             key = (binding[0], parse_axis(binding[1], where=f"{at}: DOF {dof!r}"))
             if key in by_axis:
-                raise DuplicateNameError(f"{at}: joint {key[0]!r} axis {AXIS_NAMES[key[1]]} is bound to "
-                                         f"both {by_axis[key]!r} and {dof!r}")
+                raise DuplicateNameError(f"{at}: joint {key[0]!r} axis {AXIS_NAMES[key[1]]} is "
+                                         f"bound to both {by_axis[key]!r} and {dof!r}")
             by_axis[key] = dof
             self.joint_bindings[dof] = key
         self._morph_cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}

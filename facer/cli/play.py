@@ -47,8 +47,30 @@ def register(subparsers) -> None:
     p.add_argument("--fps", type=float, metavar="N", help="frame rate (default: the clip's)")
     p.add_argument("--quality", type=float, default=7.0, metavar="1..10",
                    help="encoder quality, 10 best (default: 7; ignored for PNG frames)")
+    p.add_argument("--no-pose", action="store_true",
+                   help="captures: leave the head pose out (OpenFace pose_R*, Py-Feat "
+                   "Pitch/Yaw/Roll)")
+    p.add_argument("--no-gaze", action="store_true",
+                   help="captures: leave the gaze out (OpenFace gaze_angle_x/y)")
+    p.add_argument("--head-translation", action="store_true",
+                   help="captures: move the root joint by the head position (OpenFace pose_T*)")
+    p.add_argument("--neutral", metavar="OBJ", help="the neutral of an OBJ set --face folder")
     add_view_options(p, default_aa="none")
     p.set_defaults(func=run)
+
+
+def _capture_options(args: argparse.Namespace) -> dict:
+    """The capture options the command line asks for (none: the readers' defaults)."""
+    from facer.errors import FormatError
+    from facer.io.clips import clip_kind
+
+    options = {k: v for k, v, given in (("pose", False, args.no_pose),
+                                        ("gaze", False, args.no_gaze),
+                                        ("translation", True, args.head_translation)) if given}
+    if options and clip_kind(args.clip) != "capture":
+        raise FormatError("--no-pose, --no-gaze and --head-translation apply to captures "
+                          "(OpenFace, Py-Feat CSV); got another kind of clip", args.clip)
+    return options
 
 
 def run(args: argparse.Namespace) -> int:
@@ -77,8 +99,8 @@ def run(args: argparse.Namespace) -> int:
     if not Path(args.clip).is_file():  # say so before the face takes seconds to build
         read_bytes(args.clip, "clip")
     say(f"facer play: loading {args.face or 'the built-in face'} ...")
-    face = load_face(args.face)
-    clip = load_clip(args.clip, face)
+    face = load_face(args.face, **({"neutral": args.neutral} if args.neutral else {}))
+    clip = load_clip(args.clip, face, **_capture_options(args))
     player = Player(face, clip, fps=args.fps)
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         with Progress(len(player), "facer play", quiet=args.quiet) as bar:

@@ -109,6 +109,11 @@ def load_clip(path: PathArg, character: Character | None = None, **options: Any)
     return clip
 
 
+def clip_kind(path: PathArg) -> str:
+    """``"toml" | "anim" | "capture"``: the reader :func:`load_clip` uses for ``path``."""
+    return _kind(Path(path))
+
+
 def _kind(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix == ".toml":

@@ -109,8 +109,8 @@ def describe_face(character, animations=()) -> dict:
     """What a face has, as plain data (what ``facer info`` prints).
 
     Keys: ``name``, ``vertices``, ``triangles``, ``parts`` {part: triangles}, ``targets``
-    (expression target names), ``identity`` (identity DOF names, apart), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
-    bilateral keys first), ``aus_missing`` (catalogue AUs it cannot play), ``animations``
+    (expression target names), ``identity`` (identity DOF names, apart), ``dofs``,
+    ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves, bilateral keys first), ``aus_missing`` (catalogue AUs it cannot play), ``animations``
     [{name, channels, span}].
     """
     from facer.facs import AU_CATALOGUE
