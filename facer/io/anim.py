@@ -12,7 +12,8 @@ Targets:
   by name) and each rotation channel drives the DOF the rig binds to that joint axis
   (``rig.joint_bindings``); a joint axis no DOF drives is refused;
 * otherwise the joints come from the ``.skel`` (``skel=``, else the ``.skel`` with the same
-  stem beside the ``.anim``, else the only ``.skel`` in its folder) and the targets are
+  stem beside the ``.anim``, else the only ``.skel`` in its folder, else the only one there
+  with ``(channels - 3) / 3`` joints) and the targets are
   ``<joint>.rx|ry|rz`` with joint names made unique by
   :func:`facer.io.cse169.joint_dof_names` (the names :class:`~facer.character.Character`'s
   default rig gives a skeleton's DOFs);
@@ -65,6 +66,21 @@ def find_skel(anim_path: PathArg) -> Path | None:
     return others[0] if len(others) == 1 else None
 
 
+def _skel_by_count(anim_path: Path, joints: int) -> Path | None:
+    """The one ``.skel`` beside an ``.anim`` with ``joints`` joints (a course folder holds
+    several models), else None."""
+    from facer.io.cse169 import parse_skel
+
+    fits = []
+    for p in sorted(anim_path.parent.glob("*.skel")):
+        try:
+            if len(parse_skel(read_text(p, ".skel file"), p)) == joints:
+                fits.append(p)
+        except FormatError:
+            continue
+    return fits[0] if len(fits) == 1 else None
+
+
 def read_anim_clip(path: PathArg, skel: PathArg | None = None,
                    character: Character | None = None, fps: float = 30.0) -> Clip:
     """Read an ``.anim`` into a :class:`~facer.clip.Clip` (targets: module docstring)."""
@@ -73,6 +89,8 @@ def read_anim_clip(path: PathArg, skel: PathArg | None = None,
     joint_names = root_offset = None
     if character is None:
         skel_path = Path(skel) if skel is not None else find_skel(path)
+        if skel_path is None and skel is None:
+            skel_path = _skel_by_count(path, (len(data.channels) - 3) // 3)
         if skel_path is not None:
             skeleton = read_skel(skel_path)
             joint_names, root_offset = list(skeleton.names), skeleton.offsets[0]

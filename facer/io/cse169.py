@@ -1032,16 +1032,71 @@ def find_morphs(skin: PathArg) -> dict[str, Path]:
     return {p.stem: p for p in files}
 
 
+def _fitting_skel(skin_path: Path, data: SkinData):
+    """``(path, joints)`` of the ``.skel`` that fits a skin found beside it, or ``(None,
+    None)`` when the folder has none.
+
+    Candidates: the ``.skel`` with the skin's stem first, then the others by name. A skeleton
+    fits when it has one joint per binding of the skin (and the skin's weights name no joint
+    beyond it). The first that fits is used; those passed over are named in one
+    :class:`CSE169Warning`. When there are candidates and none fits, a :class:`FormatError`
+    names each with its joint count.
+    """
+    same = skin_path.with_suffix(".skel")
+    found = sorted(p for p in skin_path.parent.glob("*.skel") if p.is_file())
+    found = ([same] if same in found else []) + [p for p in found if p != same]
+    if not found:
+        return None, None
+    used = data.joint_indices[data.weights != 0]
+    top = int(used.max()) if used.size else -1
+    counts = []
+    for p in found:
+        joints = parse_skel(read_text(p, ".skel file"), p)
+        if len(joints) == len(data.inverse_binds) and top < len(joints):
+            others = [f"{q.name} ({n} joints)" for q, n in counts]
+            if others:
+                warnings.warn(f"{skin_path}: {len(data.inverse_binds)} bindings; skipped "
+                              f"{', '.join(others)} for {p.name}", CSE169Warning, stacklevel=3)
+            return p, joints
+        counts.append((p, len(joints)))
+    listed = ", ".join(f"{q.name} ({n} joints)" for q, n in counts)
+    raise FormatError(f"expected a .skel with {len(data.inverse_binds)} joints (one per binding "
+                      f"of the skin) beside it, got {listed}; pass skel= to choose", skin_path)
+
+
+def _fitting_morphs(skin_path: Path, files: dict[str, Path], n: int) -> dict[str, MorphData]:
+    """The ``.morph`` files (found beside a skin) whose vertex indices fit its ``n``
+    vertices; the others are skipped with one :class:`CSE169Warning` naming them."""
+    out, skipped = {}, []
+    for name, p in files.items():
+        m = read_morph(p)
+        top = max((int(a.max()) for a in (m.position_indices, m.normal_indices)
+                   if a is not None and a.size), default=-1)
+        if top < n:
+            out[name] = m
+        else:
+            skipped.append(f"{p.name} (vertex {top})")
+    if skipped:
+        from facer.errors import name_list
+
+        warnings.warn(f"{skin_path}: {n} vertices; skipped morphs for another mesh: "
+                      f"{name_list(skipped)}", CSE169Warning, stacklevel=3)
+    return out
+
+
 def load_character(skin: PathArg, skel: PathArg | None = None,
                    morphs: Sequence[PathArg] | dict[str, PathArg] | None = None,
                    name: str | None = None, tol: float = 0.0):
     """Assemble a :class:`~facer.character.Character` from CSE169 files.
 
     skin : the ``.skin`` file.
-    skel : its skeleton; default :func:`find_skel` (none found: a mesh without skeleton, and
-        the skin's bindings are not used).
+    skel : its skeleton; default: the ``.skel`` beside it that fits (the skin's stem first,
+        then the others by name; fitting = one joint per binding), the others named in one
+        warning; a folder whose skeletons all have other joint counts is refused; none in
+        the folder: a mesh without skeleton (the skin's bindings are not used).
     morphs : ``.morph`` files (target names from their stems) or ``{name: path}``; default
-        :func:`find_morphs`. Names in ARKit spellings become ARKit names
+        :func:`find_morphs`, keeping those whose vertex indices fit the skin (the others,
+        morphs of another model in the folder, are named in one warning). Names in ARKit spellings become ARKit names
         (:func:`facer.io.obj.shape_names`) and give the face an AU map.
     tol : morph deltas at or below it are dropped (0 keeps every vertex a file lists).
 
@@ -1070,9 +1125,12 @@ def load_character(skin: PathArg, skel: PathArg | None = None,
         normals = normals / length[:, None]
 
     skeleton = skinning = None
-    skel_path = find_skel(skin_path) if skel is None else Path(skel)
-    if skel_path is not None:
+    if skel is None:
+        skel_path, joints = _fitting_skel(skin_path, data)
+    else:
+        skel_path = Path(skel)
         joints = parse_skel(read_text(skel_path, ".skel file"), skel_path)
+    if skel_path is not None:
         unique = joint_dof_names([j.name for j in joints])
         renamed = [(i, j.name, u) for i, (j, u) in enumerate(zip(joints, unique)) if j.name != u]
         if renamed:
@@ -1101,13 +1159,15 @@ def load_character(skin: PathArg, skel: PathArg | None = None,
 
     if morphs is None:
         morph_files = find_morphs(skin_path)
-    elif isinstance(morphs, dict):
-        morph_files = {k: Path(v) for k, v in morphs.items()}
+        read = _fitting_morphs(skin_path, morph_files, len(data.positions))
     else:
-        morph_files = {Path(p).stem: Path(p) for p in morphs}
-    names = shape_names(list(morph_files))
-    targets = [morph_target(names[k], read_morph(p), data.positions, normals, tol)
-               for k, p in morph_files.items()]
+        if isinstance(morphs, dict):
+            morph_files = {k: Path(v) for k, v in morphs.items()}
+        else:
+            morph_files = {Path(p).stem: Path(p) for p in morphs}
+        read = {k: read_morph(p) for k, p in morph_files.items()}
+    names = shape_names(list(read))
+    targets = [morph_target(names[k], m, data.positions, normals, tol) for k, m in read.items()]
 
     materials = {}
     if data.materials:

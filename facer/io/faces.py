@@ -5,10 +5,11 @@ What ``path`` may be (the rule ``--face FILE`` follows on ``render``, ``play`` a
 ==========================  ================================================================
 ``None``                    the built-in procedural face (:func:`facer.face.builtin_face`)
 ``face.glb``, ``face.gltf``  glTF 2.0 (:func:`facer.io.gltf.load_gltf`)
-``head.skin``               CSE169 skin with its skeleton and morphs: the ``.skel`` with the
-                            same stem beside it (else the only ``.skel`` in the folder) and
+``head.skin``               CSE169 skin with its skeleton and morphs: the ``.skel`` beside
+                            it that fits (same stem first, then one joint per binding) and
                             the ``.morph`` files named ``head_<target>.morph`` (else every
-                            ``.morph`` in the folder) (:func:`facer.io.cse169.load_character`)
+                            ``.morph`` in the folder) whose vertices fit
+                            (:func:`facer.io.cse169.load_character`)
 ``shapes/`` (a folder)      an OBJ blendshape set (:func:`facer.io.obj.load_obj_set`); a
                             folder without OBJs that holds exactly one ``.glb``/``.gltf`` or
                             ``.skin`` loads that file

@@ -248,3 +248,11 @@ def test_walking_anim_moves_the_root_like_a_straightforward_evaluation(tmp_path)
     assert posed[-1, 0, 2] - posed[0, 0, 2] == pytest.approx(0.95, abs=1e-5)
     # the same clip without a character (joints from the .skel beside it) names the same DOFs
     assert read_anim_clip(tmp_path / "walk.anim").targets == clip.targets
+
+
+def test_anim_in_a_folder_of_several_models_finds_its_skeleton_by_joint_count(tmp_path):
+    _walk_files(tmp_path)                                   # walker.skel: 5 joints
+    (tmp_path / "tube.skel").write_text(SKEL)               # 2 joints
+    (tmp_path / "walk.anim").rename(tmp_path / "stroll.anim")
+    clip = read_anim_clip(tmp_path / "stroll.anim")
+    assert clip.targets[:4] == ("hips.tx", "hips.ty", "hips.tz", "hips.rx")

@@ -352,8 +352,12 @@ def test_load_character_explicit_files_and_no_skeleton(tmp_path):
 
 def test_load_character_binding_count_must_match_skeleton(tmp_path):
     skin = write_arm(tmp_path / "b", skel="balljoint root { balljoint arm { } }")
-    with pytest.raises(FormatError, match=r"arm\.skin: expected 2 bindings \(one per joint of arm\.skel\), got 3"):
+    with pytest.raises(FormatError, match=r"arm\.skin: expected a \.skel with 3 joints \(one per "
+                                          r"binding of the skin\) beside it, got arm\.skel \(2 joints\)"):
         cse169.load_character(skin)
+    # named outright, a skeleton of another count is refused as before
+    with pytest.raises(FormatError, match=r"expected 2 bindings \(one per joint of arm\.skel\), got 3"):
+        cse169.load_character(skin, skel=skin.with_suffix(".skel"))
 
 
 def test_load_character_morph_out_of_range(tmp_path):
@@ -362,7 +366,7 @@ def test_load_character_morph_out_of_range(tmp_path):
     with pytest.raises(FormatError, match=r"arm_raise\.morph:2:2: vertex index out of range"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", CSE169Warning)
-            cse169.load_character(skin)
+            cse169.load_character(skin, morphs=[tmp_path / "c" / "arm_raise.morph"])
 
 
 def test_find_morphs_rule(tmp_path):
@@ -424,3 +428,63 @@ def test_morph_index_that_is_not_whole_is_located_at_its_row():
     text = "positions 3 {\n0 1 2 3\n1 1 2 3\n2.5 1 2 3\n}\n"
     with pytest.raises(FormatError, match=r"m\.morph:4:1: expected whole numbers .* got '2\.5'"):
         parse_morph(text, "m.morph")
+
+
+# -- course folders with several models side by side ----------------------------------------
+TUBE_SKEL = """balljoint root {
+  offset 0 0 0
+  balljoint tip {
+    offset 0 1 0
+  }
+}
+"""
+TUBE_SKIN = """positions 3 {
+0 0 0
+0 1 0
+1 0 0
+}
+normals 3 { 0 0 1 0 0 1 0 0 1 }
+skinweights 3 {
+1 0 1
+1 1 1
+1 0 1
+}
+triangles 1 { 0 1 2 }
+bindings 2 {
+matrix { 1 0 0 0 1 0 0 0 1 0 0 0 }
+matrix { 1 0 0 0 1 0 0 0 1 0 1 0 }
+}
+"""
+
+
+def test_a_course_folder_picks_what_fits_each_skin(tmp_path):
+    folder = tmp_path / "course"
+    skin = write_arm(folder)                                  # arm: 4 vertices, 3 joints
+    (folder / "tube.skel").write_text(TUBE_SKEL)              # 2 joints
+    (folder / "tube.skin").write_text(TUBE_SKIN)              # 3 vertices, 2 bindings
+    (folder / "head1.morph").write_text("positions 1 { 120 0 2 0 }\n")   # another model's
+    # the arm keeps its own skeleton (stem first) and morphs (its prefix)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CSE169Warning)       # the arm's renamed joints
+        arm = cse169.load_character(skin)
+    assert len(arm.skeleton) == 3 and set(arm.morphs.names) == {"raise", "mouthSmileLeft"}
+    # the tube: its skeleton by stem; of the folder's morphs only those that fit its mesh
+    (folder / "arm_raise.morph").rename(folder / "lift.morph")
+    (folder / "arm_mouthSmile_L.morph").unlink()
+    (folder / "lift.morph").write_text("positions 1 { 1 0 2 0 }\n")
+    with pytest.warns(CSE169Warning, match=r"3 vertices; skipped morphs for another mesh: "
+                                           r"head1\.morph \(vertex 120\)"):
+        tube = cse169.load_character(folder / "tube.skin")
+    assert len(tube.skeleton) == 2 and tube.morphs.names == ("lift",)
+    # a skin without a skeleton of its stem takes the one whose joints match its bindings
+    (folder / "tube.skin").rename(folder / "wasp.skin")
+    with pytest.warns(CSE169Warning, match=r"skipped arm\.skel \(3 joints\) for tube\.skel"):
+        wasp = cse169.load_character(folder / "wasp.skin")
+    assert wasp.skeleton.names == ("root", "tip")
+    # nothing fits: refused, naming each skeleton and its joint count
+    (folder / "tube.skel").unlink()
+    with pytest.raises(FormatError, match=r"expected a \.skel with 2 joints .* got arm\.skel "
+                                          r"\(3 joints\)"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CSE169Warning)
+            cse169.load_character(folder / "wasp.skin")
