@@ -494,27 +494,38 @@ class _Attribute:
     @classmethod
     def pack(cls, shapes: Sequence[MorphTarget], get, base: np.ndarray, n: int, width: int,
              planar: bool = False) -> _Attribute:
-        """Stack each shape's (s, width) deltas ``get(shape)`` (None: none) and the base."""
+        """Stack each shape's (s, width) deltas ``get(shape)`` (None: none) and the base.
+
+        Built column by column (one column per shape, its rows already sorted because target
+        indices are) as CSC with 32-bit indices where they fit, then turned into CSR: about
+        16 bytes per stored value at the peak, so a set of many dense shapes (identity
+        shapes move every vertex) packs in a fraction of its float64 size.
+        """
         s = len(shapes)
-        rows, cols, vals = [], [], []
+        itype = np.int32 if n * width < 2**31 - 1 else np.int64
+        indptr = np.zeros(s + 2, dtype=np.int64)
+        rows, vals = [], []
+        lane = np.arange(width, dtype=itype)
         for j, shape in enumerate(shapes):
             data = get(shape)
-            if data is None or len(shape) == 0:
-                continue
-            data = np.asarray(data, dtype=np.float64).reshape(len(shape), width)
-            nz = data != 0.0
-            r = (shape.indices[:, None] * width + np.arange(width))[nz]
-            rows.append(r)
-            cols.append(np.full(r.shape, j))
-            vals.append(data[nz])
-        rows.append(np.arange(n * width))
-        cols.append(np.full(n * width, s))
-        vals.append(np.asarray(base, dtype=np.float64).reshape(-1))
-        csr = sp.coo_matrix(
-            (np.concatenate(vals).astype(np.float32),
-             (np.concatenate(rows), np.concatenate(cols))),
-            shape=(n * width, s + 1),
-        ).tocsr()
+            if data is not None and len(shape):
+                data = np.asarray(data, dtype=np.float64).reshape(len(shape), width)
+                nz = data != 0.0
+                r = (shape.indices.astype(itype)[:, None] * width + lane)[nz]
+                rows.append(r)
+                vals.append(data[nz].astype(np.float32))
+            indptr[j + 1] = indptr[j] + (rows[-1].size if data is not None and len(shape)
+                                         else 0)
+        rows.append(np.arange(n * width, dtype=itype))
+        vals.append(np.asarray(base, dtype=np.float64).reshape(-1).astype(np.float32))
+        indptr[s + 1] = indptr[s] + n * width
+        if indptr[-1] < 2**31 - 1:
+            indptr = indptr.astype(np.int32)
+        csc = sp.csc_matrix((np.concatenate(vals), np.concatenate(rows), indptr),
+                            shape=(n * width, s + 1))
+        del rows, vals
+        csr = csc.tocsr()
+        del csc
         csr.sum_duplicates()
         return cls(csr, n, width, planar)
 

@@ -522,8 +522,10 @@ class ObjSet:
     paths: dict[str, str]
     identity: tuple[str, ...] = ()
 
-    def targets(self, tol: float = 1e-6):
-        """Sparse :class:`~facer.morph.MorphTarget` per shape (deltas above ``tol``).
+    def targets(self, tol: float = 1e-6, release: bool = False):
+        """Sparse :class:`~facer.morph.MorphTarget` per shape (deltas above ``tol``);
+        ``release=True`` drops each dense shape from ``points`` once its target is made (a
+        set's dense shapes and its targets need not be held at once).
 
         Normal deltas: when the neutral's normals come from its file and the shape has one
         ``vn`` per vertex, ``shape vn - neutral normal``; otherwise the difference of the
@@ -549,6 +551,9 @@ class ObjSet:
                 nrm = vertex_normals(pts, tris)
                 base_n = geometric_base
             out.append(MorphTarget.from_dense(name, base.points, pts, base_n, nrm, tol=tol))
+            if release:
+                del self.points[name], pts
+                self.normals[name] = None
         return out
 
 

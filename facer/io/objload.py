@@ -115,9 +115,10 @@ def _build(source, neutral, tol: float) -> dict[str, np.ndarray]:
     objs = read_obj_set(source, neutral)
     base = objs.neutral
     renamed = shape_names(objs.names)
-    targets = objs.targets(tol)
-    parts, materials = _materials(base, Path(base.path).parent)
     identity = set(objs.identity)
+    targets = objs.targets(tol, release=True)
+    del objs
+    parts, materials = _materials(base, Path(base.path).parent)
     arrays: dict[str, np.ndarray] = {
         "points": base.points, "normals": base.normals, "triangles": base.triangles,
         "source": np.str_(str(base.path)),
@@ -133,7 +134,7 @@ def _build(source, neutral, tol: float) -> dict[str, np.ndarray]:
     for k, (part, tris) in enumerate(parts.items()):
         arrays[f"part{k}"] = tris
     cat = (lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape))
-    arrays["target_indices"] = cat([t.indices for t in targets], (0,)).astype(np.int64)
+    arrays["target_indices"] = cat([t.indices for t in targets], (0,)).astype(np.int32)
     arrays["target_positions"] = cat([t.positions for t in targets], (0, 3))
     arrays["target_normals"] = cat([t.normals for t in targets if t.normals is not None], (0, 3))
     return arrays
@@ -185,6 +186,8 @@ def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
                if has_n[i] else None)
         targets.append(MorphTarget(tname, a["target_indices"][sl], a["target_positions"][sl],
                                    nrm))
+    for key in ("target_indices", "target_positions", "target_normals"):
+        del a[key]                             # the targets hold their own copies
     identity = [n for n, ident in zip(names, a["target_identity"]) if ident]
     expressions = [n for n in names if n not in set(identity)]
     dofs = [DOF.morph(n) for n in expressions]

@@ -87,13 +87,14 @@ def read_obj_points(path: PathArg, line_parser=None):
     if data.startswith((b"f ", b"f\t")):
         split = 0
     else:
-        hits = [i for i in (data.find(b"\nf "), data.find(b"\nf\t")) if i >= 0]
+        space = data.find(b"\nf ")
+        tab = data.find(b"\nf\t", 0, space if space >= 0 else len(data))
+        hits = [i for i in (space, tab) if i >= 0]
         split = min(hits) + 1 if hits else len(data)
     head, tail = data[:split], data[split:]
-    if b"\nv " in tail or b"\nv\t" in tail or b"\nvn" in tail:   # vertices among the faces
+    if b"\nv" in tail:                        # vertices among the faces: read them all
         head = data
-    face_count = (tail.count(b"\nf ") + tail.count(b"\nf\t")
-                  + tail.startswith((b"f ", b"f\t")))
+    face_count = tail.count(b"\nf") + tail.startswith(b"f")
     continued = b"\\\n" in data
     faces = None if continued else tail
     points = vn = None
