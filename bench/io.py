@@ -7,7 +7,8 @@ identity shapes, the size of the widely used open ARKit face set), each with ``-
 ``v`` lines, as many ``vt`` lines and quad faces ``f v/vt ...`` (about 2.45 MB per file at the
 defaults: 387 MB in all). Everything is measured in this one run; nothing is pass/fail:
 
-* MB/s of OBJ text (whole files) for the three vertex readers on the same files, and ratios;
+* MB/s of OBJ text (whole files) for the three vertex readers on the same files, by wall
+  clock and by CPU time (on a busy machine the wall clock includes waiting), and ratios;
 * the set through ``facer.io.obj.load_obj_set`` in a child process (its own peak memory, from
   ``getrusage``): first load with an empty cache, then the second (cached) load.
 
@@ -80,11 +81,14 @@ def facer_numpy(path: Path) -> np.ndarray:
 CHILD = """
 import json, resource, sys, time
 t0 = time.perf_counter()
+import facer.character, facer.facs, facer.io.objload, facer.morph, facer.rig
 from facer.io.obj import load_obj_set
+t1, c1 = time.perf_counter(), time.process_time()
 face = load_obj_set(sys.argv[1])
-dt = time.perf_counter() - t0
+dt, dc = time.perf_counter() - t1, time.process_time() - c1
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps({"seconds": dt, "peak_mb": peak, "targets": len(face.morphs.names),
+print(json.dumps({"seconds": dt, "cpu": dc, "imports": t1 - t0, "peak_mb": peak,
+                  "targets": len(face.morphs.names),
                   "identity": sum(d.kind == "identity" for d in face.dofs)}))
 """
 
@@ -115,29 +119,36 @@ def main() -> None:
         sample = files[1:1 + args.sample]
         size = sum(p.stat().st_size for p in sample)
         ref = [python_loop(p) for p in sample]
-        rates = {}
-        for name, fn in (("python line loop", python_loop), ("numpy.loadtxt", numpy_loadtxt),
-                         ("facer (numpy over bytes)", facer_numpy)):
-            best = float("inf")
-            for _ in range(3):                    # best of 3: the machine may be shared
-                t = time.perf_counter()
+        rates, cpu_rates = {}, {}
+        readers = (("python line loop", python_loop), ("numpy.loadtxt", numpy_loadtxt),
+                   ("facer (numpy C reader)", facer_numpy))
+        best = {name: float("inf") for name, _ in readers}
+        best_cpu = dict(best)
+        for _ in range(3):                        # interleaved, best of 3: a shared machine
+            for name, fn in readers:
+                t, c = time.perf_counter(), time.process_time()
                 got = [fn(p) for p in sample]
-                best = min(best, time.perf_counter() - t)
-            assert all(np.array_equal(a, b) for a, b in zip(got, ref)), name
-            rates[name] = size / best / 1e6
-            print(f"  {name:26s} {rates[name]:8.1f} MB/s of OBJ text")
-        f = rates["facer (numpy over bytes)"]
-        print(f"  facer / python loop  {f / rates['python line loop']:.1f}x;  facer / loadtxt "
-              f"{f / rates['numpy.loadtxt']:.1f}x")
+                best[name] = min(best[name], time.perf_counter() - t)
+                best_cpu[name] = min(best_cpu[name], time.process_time() - c)
+                assert all(np.array_equal(a, b) for a, b in zip(got, ref)), name
+        for name, _ in readers:
+            rates[name] = size / best[name] / 1e6
+            cpu_rates[name] = size / best_cpu[name] / 1e6
+            print(f"  {name:26s} {rates[name]:8.1f} MB/s of OBJ text (wall), "
+                  f"{cpu_rates[name]:8.1f} MB/s (CPU time)")
+        f = "facer (numpy C reader)"
+        print(f"  facer / python loop  {rates[f] / rates['python line loop']:.1f}x;  facer / "
+              f"loadtxt {rates[f] / rates['numpy.loadtxt']:.1f}x  (wall clock)")
         cache = tmp / "cache"
         first = load_in_child(folder, cache)
         second = load_in_child(folder, cache)
         print(f"whole set via load_obj_set ({first['targets']} targets, {first['identity']} "
               f"identity):")
-        print(f"  first load  {first['seconds']:6.2f} s  {total / first['seconds'] / 1e6:6.0f} "
-              f"MB/s  peak {first['peak_mb']:.0f} MB")
-        print(f"  cached load {second['seconds']:6.2f} s  peak {second['peak_mb']:.0f} MB  "
-              f"({first['seconds'] / second['seconds']:.0f}x faster)")
+        for label, r in (("first load ", first), ("cached load", second)):
+            print(f"  {label} {r['seconds']:6.2f} s wall, {r['cpu']:6.2f} s CPU, "
+                  f"{total / r['seconds'] / 1e6:6.0f} MB/s of OBJ text, peak {r['peak_mb']:.0f} MB"
+                  f" (after {r['imports']:.1f} s of imports)")
+        print(f"  cached / first: {first['seconds'] / second['seconds']:.0f}x faster")
     finally:
         if args.keep:
             print(f"kept {tmp}")

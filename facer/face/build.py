@@ -18,7 +18,8 @@ the mouth's lower gate (see ``mouth.jaw_weights``). Eyeballs follow their eye jo
 upper teeth and gums the head, the lower teeth, gums and tongue the jaw.
 
 Rig: one morph DOF per muscle target (0..1), ``blush`` (0..1, a face-wide flush), the joint
-DOFs ``<joint>.rx|ry|rz`` that move, and one control DOF per AU key (``AU12``, ``AU12L`` ...)
+DOFs ``<joint>.rx|ry|rz`` that move, the root's translation ``root.tx|ty|tz`` (±30 cm: the
+whole head moves), and one control DOF per AU key (``AU12``, ``AU12L`` ...)
 that drives the muscles of its AU through a group (``AU12L`` -> ``zygomaticus_major_L``), so
 ``face.evaluate({"AU12": 0.8})`` smiles. The upper lids follow the gaze: groups on the eye
 pitch add to ``lid_close_*`` looking down and to ``levator_palpebrae_*`` looking up
@@ -65,6 +66,8 @@ _JOINTS = (
     ("eye_R", tuple(EYE_CENTRES[1]), 2, ((-0.6, 0.6), (-0.75, 0.75), (0, 0))),
 )
 JOINT_LIMITS = {name: np.array(lim, float) for name, _, _, lim in _JOINTS}
+#: range of the root's translation DOFs root.tx|ty|tz, centimetres
+ROOT_TRAVEL = 30.0
 
 #: (raiser, lowerer, share): with both active, the inner frontalis holds back this share of
 #: the lowerer's downward pull (AU1+4: the inner brows rise and draw together, the oblique
@@ -233,6 +236,9 @@ def _rig(targets, skeleton: Skeleton):
                 continue
             dofs.append(DOF(f"{name}.{axis}", 0.0, lo, hi, "joint"))
             joint_bindings[f"{name}.{axis}"] = (name, a)
+    for a, axis in enumerate(("tx", "ty", "tz")):    # the whole head moves with the root
+        dofs.append(DOF(f"root.{axis}", 0.0, -ROOT_TRAVEL, ROOT_TRAVEL, "joint"))
+        joint_bindings[f"root.{axis}"] = ("root", 3 + a)
     groups = []
     # the upper lid follows the gaze: down with the eye (lid_close), up with it (levator)
     for side in "LR":

@@ -95,7 +95,7 @@ def read_obj_points(path: PathArg, line_parser=None):
     if b"\nv" in tail:                        # vertices among the faces: read them all
         head = data
     face_count = tail.count(b"\nf") + tail.startswith(b"f")
-    continued = b"\\\n" in data
+    continued = b"\\" in data and b"\\\n" in data       # a one-byte search first
     faces = None if continued else tail
     points = vn = None
     indented = (b"\n " in head or b"\n\t" in head or head.startswith((b" ", b"\t"))) and (
