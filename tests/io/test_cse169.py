@@ -479,7 +479,9 @@ def test_a_course_folder_picks_what_fits_each_skin(tmp_path):
     # a skin without a skeleton of its stem takes the one whose joints match its bindings
     (folder / "tube.skin").rename(folder / "wasp.skin")
     with pytest.warns(CSE169Warning, match=r"skipped arm\.skel \(3 joints\) for tube\.skel"):
-        wasp = cse169.load_character(folder / "wasp.skin")
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", ".*3 vertices; skipped morphs", CSE169Warning)
+            wasp = cse169.load_character(folder / "wasp.skin")
     assert wasp.skeleton.names == ("root", "tip")
     # nothing fits: refused, naming each skeleton and its joint count
     (folder / "tube.skel").unlink()
