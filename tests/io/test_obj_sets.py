@@ -77,6 +77,18 @@ def test_a_published_set_finds_its_neutral_and_keeps_identity_apart(tmp_path):
     np.testing.assert_allclose(moved, PTS * 1.03, atol=1e-6)
 
 
+def test_info_lists_identity_shapes_on_their_own_line(tmp_path, capsys):
+    from facer.cli import main
+
+    folder = ict_like(tmp_path / "ict")
+    assert main(["info", str(folder)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    identity = [ln for ln in lines if ln.startswith("identity")]
+    targets = [ln for ln in lines if ln.startswith("targets")]
+    assert identity == ["identity    3: identity000, identity001, identity002"]
+    assert "identity" not in targets[0] and "jawOpen" in targets[0]
+
+
 def test_identity_dofs_are_never_driven_by_an_au_map(tmp_path):
     from facer.facs import AUMap
 
