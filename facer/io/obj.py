@@ -204,45 +204,16 @@ def _corner_error(raw: str, path, line: int):
     raise _err(path, line, "expected face corners")  # not reached: the caller saw an error
 
 
-def _fast_arrays(text: str) -> dict[str, np.ndarray] | None:
-    """``{"v": (n, 3), "vt": (t, 2), "vn": (k, 3)}`` read by :mod:`facer.io.objparse`, or
-    None when the text is not plain enough for it (the line loop then reads everything)."""
-    from facer.io.objparse import _INDENTED_V_RE, _parse_block, vertex_block
-
-    if "\\" in text:
-        return None
-    data = text.encode("utf-8", "surrogateescape")
-    if b"\r" in data:
-        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
-    if (b"\n " in data or b"\n\t" in data) and _INDENTED_V_RE.search(data):
-        return None
-    out = {}
-    for key, cols in (("v", 3), ("vt", 2), ("vn", 3)):
-        block = vertex_block(data, key.encode())
-        if key == "vt" and block:
-            try:
-                rows = np.loadtxt(__import__("io").BytesIO(block), usecols=(1, 2),
-                                  comments="#", ndmin=2)
-            except ValueError:
-                return None
-            if not np.isfinite(rows).all():
-                return None
-        else:
-            rows = _parse_block(block)
-            if rows is None:
-                return None
-        out[key] = rows.reshape(-1, cols)
-    return out
-
-
 def parse_obj(text: str, path: PathArg | None = None, _fast: bool = True) -> ObjMesh:
     """Parse OBJ text into an :class:`ObjMesh` (see the module docstring for the rules).
 
     ``v``/``vt``/``vn`` lines of plain files are read by numpy (:mod:`facer.io.objparse`);
     the rest, and every line of a file that is not plain, by a loop over the lines.
     """
+    from facer.io.objparse import fast_arrays
+
     path = None if path is None else str(path)
-    fast = _fast_arrays(text) if _fast else None
+    fast = fast_arrays(text) if _fast else None
     counts = [0, 0, 0]                      # v, vt, vn lines so far
     v: list[list[float]] = []
     vt: list[list[float]] = []

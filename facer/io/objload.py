@@ -100,7 +100,9 @@ def _materials(base, folder: Path) -> tuple[dict[str, np.ndarray], dict[str, dic
     return parts, materials
 
 
-def _source_files(source, neutral) -> tuple[list[Path], Path | None]:
+def _source_files(source) -> tuple[list[Path], Path | None]:
+    """The files a set's parse depends on (its OBJs and the .mtl files beside them) and
+    its folder (None for a list of files)."""
     if isinstance(source, (str, PathLike)):
         folder = Path(source)
         if not folder.is_dir():
@@ -108,7 +110,9 @@ def _source_files(source, neutral) -> tuple[list[Path], Path | None]:
         files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".obj", ".mtl")
                        and not p.name.startswith("."))
         return files, folder
-    return [Path(p) for p in source], None
+    files = [Path(p) for p in source]
+    mtls = {m for p in files for m in p.parent.glob("*.mtl")}
+    return files + sorted(mtls - set(files)), None
 
 
 def _build(source, neutral, tol: float) -> dict[str, np.ndarray]:
@@ -155,7 +159,7 @@ def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
     from facer.morph import MorphSet, MorphTarget
     from facer.rig import Rig
 
-    files, folder = _source_files(source, neutral)
+    files, folder = _source_files(source)
     key_files = list(files)
     if neutral is not None:
         n = Path(neutral)

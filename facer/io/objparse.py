@@ -28,7 +28,7 @@ import numpy as np
 from facer.errors import FormatError
 from facer.io.text import read_bytes
 
-__all__ = ["read_obj_points", "vertex_block"]
+__all__ = ["read_obj_points", "vertex_block", "fast_arrays"]
 
 PathArg = str | PathLike[str]
 
@@ -115,3 +115,33 @@ def read_obj_points(path: PathArg, line_parser=None):
     if vn is not None and len(vn) == len(points) and not _CORNER_NORMAL_RE.search(tail):
         normals = vn
     return points, normals, faces, face_count
+
+
+def fast_arrays(text: str) -> dict[str, np.ndarray] | None:
+    """``{"v": (n, 3), "vt": (t, 2), "vn": (k, 3)}`` of OBJ text read as above, or
+    None when the text is not plain enough for it (the line loop of
+    :func:`facer.io.obj.parse_obj` then reads everything)."""
+    if "\\" in text:
+        return None
+    data = text.encode("utf-8", "surrogateescape")
+    if b"\r" in data:
+        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    if (b"\n " in data or b"\n\t" in data) and _INDENTED_V_RE.search(data):
+        return None
+    out = {}
+    for key, cols in (("v", 3), ("vt", 2), ("vn", 3)):
+        block = vertex_block(data, key.encode())
+        if key == "vt" and block:
+            try:
+                rows = np.loadtxt(io.BytesIO(block), usecols=(1, 2),
+                                  comments="#", ndmin=2)
+            except ValueError:
+                return None
+            if not np.isfinite(rows).all():
+                return None
+        else:
+            rows = _parse_block(block)
+            if rows is None:
+                return None
+        out[key] = rows.reshape(-1, cols)
+    return out
