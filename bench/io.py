@@ -12,7 +12,7 @@ defaults: 387 MB in all). Everything is measured in this one run; nothing is pas
 * the set through ``facer.io.obj.load_obj_set`` in a child process (its own peak memory, from
   ``getrusage``): first load with an empty cache, then the second (cached) load.
 
-    .venv/bin/python bench/io.py [--shapes 157] [--vertices 26700] [--keep]
+    .venv/bin/python bench/io.py [--shapes 157] [--vertices 25400] [--keep]
 """
 
 from __future__ import annotations
@@ -103,7 +103,7 @@ def load_in_child(folder: Path, cache: Path) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--shapes", type=int, default=157)
-    ap.add_argument("--vertices", type=int, default=26700)
+    ap.add_argument("--vertices", type=int, default=25400)
     ap.add_argument("--sample", type=int, default=4, help="files timed per reader")
     ap.add_argument("--keep", action="store_true", help="keep the generated set")
     args = ap.parse_args()
