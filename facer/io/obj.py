@@ -541,6 +541,8 @@ def find_neutral(paths: Sequence[PathArg]) -> tuple[Path, str]:
     """
     from facer.errors import name_list
 
+    folders = {Path(p).parent for p in paths}
+    where = folders.pop() if len(folders) == 1 else None
     best: dict[int, list[Path]] = {}
     for p in map(Path, paths):
         words = _stem_words(p.stem)
@@ -552,12 +554,12 @@ def find_neutral(paths: Sequence[PathArg]) -> tuple[Path, str]:
         raise FormatError(f"expected a neutral OBJ (a stem with the word "
                           f"{', '.join(NEUTRAL_WORDS)}: neutral.obj, head_neutral.obj, "
                           f"generic_neutral_mesh.obj), got none among {names}; pass --neutral "
-                          f"FILE to name it")
+                          f"FILE to name it", where)
     hits = best[min(best)]
     if len(hits) > 1:
         raise FormatError(f"expected one neutral OBJ, got several: "
                           f"{name_list(sorted(h.name for h in hits))}; pass --neutral FILE to "
-                          f"choose")
+                          f"choose", where)
     return hits[0], _prefix(hits[0])
 
 
