@@ -1,5 +1,6 @@
 # facer: `make demo` renders the emotion tour on the built-in face; `make test` runs the suite.
-# Both create .venv, install the package and the offscreen GL libraries when missing.
+# Both create .venv, install the package and the offscreen GL libraries when missing
+# (and chromium, which the studio's browser tests drive).
 
 PYTHON ?= python3
 VENV   := .venv
@@ -7,7 +8,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.facer-installed
 OUT    ?= out
 
-.PHONY: all demo test bench gallery sysdeps install clean
+.PHONY: all demo test bench gallery sysdeps browser install clean
 
 all: test
 
@@ -18,7 +19,7 @@ $(PY):
 
 $(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q -e '.[test,studio]'
 	@touch $@
 
 install: $(STAMP)
@@ -26,10 +27,13 @@ install: $(STAMP)
 sysdeps:
 	@bash scripts/ensure-offscreen-gl.sh
 
+browser:
+	@bash scripts/ensure-chromium.sh
+
 demo: $(STAMP) sysdeps
 	$(VENV)/bin/facer play clips/emotion_tour.toml -o $(OUT)/emotion_tour.mp4
 
-test: $(STAMP) sysdeps
+test: $(STAMP) sysdeps browser
 	$(PY) -m pytest -q
 
 bench: $(STAMP) sysdeps

@@ -33,12 +33,19 @@ def _range(html, name: str, state: str, lo: float, hi: float, step: float, width
                raw_attrs=[f'aria-label="{_attr(name)}"', f'v-model.number="{state}"', *extra])
 
 
-def _au_row(html, key: str, label: str, title: str) -> None:
+def _au_row(html, key: str, label: str, title: str, split: str | None = None,
+            base: str = "") -> None:
+    """One slider row: key, range, "0.75 D"; with ``split`` (a state name) the L/R toggle."""
     with html.Div(classes="d-flex align-center", style="gap: 6px; height: 26px", title=title):
         html.Span(label, style="width: 52px; font-family: monospace")
         _range(html, key, state_key(key), 0, 1, 0.01)
-        html.Span(f"{{{{ au_text['{key}'] }}}}",
-                  style="width: 64px; text-align: right; font-family: monospace; white-space: nowrap")
+        html.Span(f"{{{{ au_text['{key}'] }}}}", style="width: 56px; text-align: right; "
+                  "font-family: monospace; white-space: nowrap")
+        with html.Label(style="width: 44px; font-size: 11px; white-space: nowrap"):
+            if split:
+                html.Input(type="checkbox", raw_attrs=[f'aria-label="split {base} left/right"',
+                                                       f'v-model="{split}"'])
+                html.Span("L/R")
 
 
 def build_layout(server, model: StudioModel, title: str = "facer studio"):
@@ -84,14 +91,12 @@ def _au_panel(html, v3, model: StudioModel) -> None:
                             continue
                         split = f"split_{s.key}"
                         with html.Div(v_if=f"!{split}"):
-                            _au_row(html, s.key, s.key, title)
+                            _au_row(html, s.key, s.key, title, split, s.key)
                         with html.Div(v_if=split):
                             for half in s.sides:
-                                _au_row(html, half, half, f"{title} ({'left' if half[-1] == 'L' else 'right'})")
-                        html.Input(type="checkbox", style="margin-left: 56px",
-                                   raw_attrs=[f'aria-label="split {s.key} left/right"',
-                                              f'v-model="{split}"'])
-                        html.Span("L/R", style="font-size: 11px; margin-left: 4px")
+                                side = "left" if half.endswith("L") else "right"
+                                _au_row(html, half, half, f"{title} ({side})",
+                                        split if side == "left" else None, s.key)
 
 
 def _face_column(html, v3) -> None:

@@ -1,0 +1,143 @@
+"""The studio's model without a browser: sliders, FACS code, plane, presets, clips."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from facer.errors import FacerError, FormatError
+from facer.facs import CodeError
+from facer.io.presets import check_folder, load_preset
+from facer.studio.model import REGIONS, StudioModel
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def face():
+    from facer.io.faces import load_face
+
+    return load_face(None)
+
+
+@pytest.fixture
+def model(face, tmp_path):
+    folder = tmp_path / "presets"
+    shutil.copytree(ROOT / "presets" / "emotions", folder)
+    presets, problems = check_folder(folder)
+    assert problems == []
+    return StudioModel(face, folder, presets)
+
+
+def test_sliders_are_grouped_by_region_with_sides(model):
+    groups = model.groups()
+    assert list(groups) == [r for r in REGIONS if r in groups]
+    keys = {s.key: s for s in model.sliders}
+    assert keys["AU12"].region == "mouth" and keys["AU12"].sides == ("AU12L", "AU12R")
+    assert keys["AU1"].region == "brows"
+    assert keys["AU26"].region == "jaw" and keys["AU26"].sides == ()
+    # AU45 has halves in the built-in map, but FACS scores blinks bilaterally only
+    assert keys["AU45"].sides == ()
+    assert all(model.au_map.gains(s.key, missing="ignore") is not None for s in model.sliders)
+
+
+def test_code_follows_the_sliders_and_sets_them(model):
+    model.set_value("AU6", 0.55)
+    model.set_value("AU12", 0.75)
+    model.set_value("AU25", 1.0)
+    assert model.code() == "6C+12D+25"
+    assert model.letter("AU12") == "0.75 D" and model.letter("AU1") == "0"
+    model.set_value("AU12L", 0.3)           # moving a half splits the AU
+    assert model.split["AU12"] and model.code() == "6C+L12:0.3+R12D+25"
+    assert model.set_code("1C+2C+5B+26") is True
+    assert model.values["AU1"] == 0.55 and model.values["AU5"] == 0.35
+    assert model.values["AU12"] == 0.0 and not model.split["AU12"]
+    assert model.set_code("1C + 2C+5B+26") is False  # says what the sliders say
+
+
+def test_exclusive_partner_goes_to_zero(model):
+    model.set_value("AU51", 0.5)
+    model.set_value("AU52", 0.4)
+    assert model.values["AU51"] == 0.0 and model.code() == "52:0.4"
+
+
+def test_bad_codes_raise_at_their_column(model):
+    with pytest.raises(CodeError) as err:
+        model.set_code("6C+12X")
+    assert err.value.column == 6 and "unknown intensity letter 'X'" in str(err.value)
+    with pytest.raises(CodeError) as err:  # in the catalogue, not in this face's map
+        model.set_code("6C+19B")
+    assert err.value.column == 4 and "AU19" in str(err.value) and "serves" in str(err.value)
+    assert model.code() == "0"  # nothing was changed
+
+
+def test_au_values_are_the_au_maps(model, face):
+    model.set_code("6C+12D")
+    want = face.au_map.to_values({"AU6": 0.55, "AU12": 0.75}, face.dofs)
+    np.testing.assert_array_equal(model.dof_values(), want)
+
+
+def test_plane_pick_shows_the_planes_blend_and_weights(model):
+    model.pick((0.8, 0.45))  # the happiness preset's point
+    assert model.source == "plane"
+    assert model.weights == pytest.approx({"happiness": 1.0})
+    assert model.code() == "6C+12D"
+    np.testing.assert_allclose(model.dof_values(), model.plane().blend([[0.8, 0.45]]))
+    model.pick((0.5, 0.3))
+    assert sum(model.weights.values()) == pytest.approx(1.0)
+    assert set(model.weights) <= set(model.plane().names) and len(model.weights) >= 2
+    polar = dict(model.weights)
+    model.set_method("gradient_band")
+    assert model.weights != polar and sum(model.weights.values()) == pytest.approx(1.0)
+    model.pick((3.0, -7.0))  # off the plane: clipped to its edge
+    assert model.point == (1.0, -1.0)
+
+
+def test_preset_load_and_variant(model):
+    p = model.load_preset("happiness")
+    assert model.code() == p.code and model.point == p.at
+    model.load_preset("happiness", "open_smile")
+    assert model.code() == "6C+12D+25"
+
+
+def test_save_preset_writes_a_valid_file_and_refuses_clashes(model):
+    model.set_code("1B+2B+5A+25")
+    path = model.save_preset(model.new_preset("wonder", (0.3, 0.6), source="studio test"))
+    assert load_preset(path).code == "1B+2B+5A+25"
+    _, problems = check_folder(path.parent)
+    assert problems == []
+    assert "wonder" in model.plane().names
+    with pytest.raises(FacerError, match="exists|duplicate"):
+        model.save_preset(model.new_preset("wonder", (0.2, 0.2)))
+    with pytest.raises(FacerError, match="one point"):
+        model.save_preset(model.new_preset("wonder2", (0.3, 0.6)))
+    with pytest.raises(FormatError, match=r"\[-1, 1\]"):
+        model.new_preset("far", (1.5, 0.0))
+    with pytest.raises(FormatError, match="name"):
+        model.new_preset("  ", (0.1, 0.1))
+
+
+def test_clips_open_and_scrub(model):
+    player = model.open_clip(str(ROOT / "clips" / "smile.toml"))
+    assert model.source == "clip" and len(player) > 10
+    first = model.dof_values().copy()
+    assert model.set_frame(len(player) // 2) == len(player) // 2
+    assert not np.array_equal(first, model.dof_values())
+    assert model.set_frame(10**6) == len(player) - 1
+    with pytest.raises(FacerError, match="not found"):
+        model.open_clip(str(ROOT / "clips" / "nope.toml"))
+
+
+def test_studio_extra_missing_names_the_install(monkeypatch):
+    import importlib.util
+
+    from facer.studio import require
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "trame_vuetify" else real(name, *a))
+    with pytest.raises(FacerError, match=r"trame-vuetify.*pip install 'facer\[studio\]'"):
+        require()
