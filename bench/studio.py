@@ -2,8 +2,10 @@
 
 Measured in one run, on the built-in face at 640x480 (by default):
 
+* rig: one AU12 edit through ``character.evaluate`` and through the studio's incremental
+  evaluation (:mod:`facer.studio.incremental`), in blocks of edits, alternating rounds;
 * server, studio: what the studio does per edit -- the model takes the new AU12 value, the rig
-  evaluates the pose, facer's Scene renders it, Pillow encodes a JPEG and base64 makes the
+  evaluates the pose (incrementally), facer's Scene renders it, Pillow encodes a JPEG and base64 makes the
   ``data:`` URL the page's ``<img>`` gets (:class:`facer.studio.pipeline.FacePipeline`);
 * server, straightforward: the same edit through a plain pyvista ``Plotter`` (its defaults:
   MSAA, ``screenshot()`` through ``vtkWindowToImageFilter``), the mesh's points and normals
@@ -15,7 +17,7 @@ Measured in one run, on the built-in face at 640x480 (by default):
   changed and the image decoded) is taken with ``performance.now()``. This includes the
   websocket both ways, the server's work and the browser's decode.
 
-The server paths alternate edit by edit (A/B interleaved), so the machine's load hits both
+The server paths (studio and plotter) alternate edit by edit (A/B interleaved), so the machine's load hits both
 alike. Printed: median and 90th percentile of each, and the ratio of the medians.
 
     .venv/bin/python bench/studio.py [--size 640x480] [--samples 40] [--browser-samples 30]
@@ -73,7 +75,7 @@ class PlotterPath:
         return "data:image/jpeg;base64," + base64.b64encode(self.encode(image)).decode()
 
 
-def server_side(size, samples: int) -> tuple[list[float], list[float], dict]:
+def server_side(size, samples: int) -> tuple[list[float], list[float], dict, dict]:
     from facer.io.faces import load_face
     from facer.io.presets import check_folder
     from facer.studio.model import StudioModel
@@ -84,6 +86,23 @@ def server_side(size, samples: int) -> tuple[list[float], list[float], dict]:
     model = StudioModel(face, None, presets)
     pipe = FacePipeline(face, size=size)
     plain = PlotterPath(face, size)
+    from facer.studio.incremental import IncrementalRig
+
+    inc = IncrementalRig(face)
+    rig = {"full": [], "incremental": []}
+    poses = []
+    for i in range(samples):
+        model.set_value("AU12", 0.2 + 0.6 * ((i * 7) % samples) / samples)
+        poses.append(model.dof_values())
+    inc.evaluate(poses[-1])
+    # one pose at a time, a full evaluation vs the incremental one: blocks of edits in
+    # alternating rounds (interleaving edit by edit would let each evict the other's arrays)
+    for _ in range(3):
+        for name, evaluate in (("full", face.evaluate), ("incremental", inc.evaluate)):
+            for values in poses:
+                t0 = time.perf_counter()
+                evaluate(values)
+                rig[name].append(time.perf_counter() - t0)
     for v in (0.3, 0.6):  # first renders compile shaders: not timed
         model.set_value("AU12", v)
         pipe.image_url(model.dof_values())
@@ -103,7 +122,7 @@ def server_side(size, samples: int) -> tuple[list[float], list[float], dict]:
         straight.append(time.perf_counter() - t0)
     pipe.close()
     plain.plotter.close()
-    return studio, straight, stages
+    return studio, straight, stages, rig
 
 
 # runs in the page: set the AU12 slider, resolve with the ms until the face shows a new picture
@@ -177,7 +196,11 @@ def main() -> None:
     size = parse_size(args.size)
     print(f"studio latency, built-in face, {size[0]}x{size[1]}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.1f} at the start (times scale with it)")
-    studio, straight, stages = server_side(size, args.samples)
+    studio, straight, stages, rig = server_side(size, args.samples)
+    print(f"  rig, one AU12 edit: character.evaluate         {_q(rig['full'])}")
+    print(f"  rig, one AU12 edit: incremental                {_q(rig['incremental'])}")
+    print(f"  ratio full / incremental (medians)             "
+          f"{np.median(rig['full']) / np.median(rig['incremental']):6.2f}x")
     print(f"  server, studio (model, rig, Scene, JPEG, base64)   {_q(studio)}")
     for k, v in stages.items():
         print(f"      {k:<8} {_q(v)}")

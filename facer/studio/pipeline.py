@@ -1,5 +1,8 @@
 """The studio's image pipeline: DOF values -> rig -> facer's own Scene -> JPEG -> the page.
 
+The rig evaluates one pose at a time incrementally (:mod:`facer.studio.incremental`: only
+the vertices the changed morph shapes move).
+
 The face is drawn by :class:`facer.render.scene.Scene` (the same shading, wrinkles, blush and
 materials as ``facer render``), offscreen on the server, encoded as a JPEG and handed to the
 page as a ``data:`` URL that an ``<img>`` shows. That path costs the rig (~4 ms), the render
@@ -52,7 +55,10 @@ class FacePipeline:
                  camera: str | Sequence[float] = "front", aa: str = "none") -> None:
         from facer.render.scene import Scene
 
+        from facer.studio.incremental import IncrementalRig
+
         self.character = character
+        self.rig = IncrementalRig(character)
         self.scene = Scene(character, camera=camera, size=size, aa=aa)
         self.timings: dict[str, float] = {}
         self.renders = 0
@@ -68,7 +74,7 @@ class FacePipeline:
     def image(self, values: np.ndarray) -> np.ndarray:
         """``values (1, K)`` -> the rendered picture ``(H, W, 3) uint8``."""
         t0 = time.perf_counter()
-        frame = self.character.evaluate(np.asarray(values, dtype=np.float64).reshape(1, -1))
+        frame = self.rig.evaluate(values)
         t1 = time.perf_counter()
         image = self.scene.render(frame)
         t2 = time.perf_counter()

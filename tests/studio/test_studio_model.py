@@ -141,3 +141,28 @@ def test_studio_extra_missing_names_the_install(monkeypatch):
                         lambda name, *a: None if name == "trame_vuetify" else real(name, *a))
     with pytest.raises(FacerError, match=r"trame-vuetify.*pip install 'facer\[studio\]'"):
         require()
+
+
+def test_incremental_rig_matches_a_full_evaluation(face):
+    from facer.studio.incremental import IncrementalRig
+
+    inc = IncrementalRig(face)
+    rng = np.random.default_rng(7)
+    keys = list(face.au_map.keys)  # morph AUs, and head turns and gaze (joints)
+    aus: dict[str, float] = {}
+    modes = []
+    for _ in range(40):
+        key = keys[rng.integers(len(keys))]
+        if rng.random() < 0.2:
+            aus.pop(key, None)
+        else:
+            aus[key] = float(rng.random())
+        values = face.au_map.to_values(aus, face.dofs, missing="ignore")
+        got, want = inc.evaluate(values), face.evaluate(values)
+        modes.append(inc.last)
+        np.testing.assert_allclose(got.points, want.points, atol=2e-5)
+        np.testing.assert_allclose(got.normals, want.normals, atol=2e-5)
+        np.testing.assert_allclose(got.channels, want.channels, atol=2e-5)
+        assert got.channel_names == want.channel_names
+    # edits of morph-only AUs went incrementally; head turns (joints) in full
+    assert modes.count("incremental") > 10 and modes[0] == "full"
