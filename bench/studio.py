@@ -4,9 +4,10 @@ Measured in one run, on the built-in face at 640x480 (by default):
 
 * rig: one AU12 edit through ``character.evaluate`` and through the studio's incremental
   evaluation (:mod:`facer.studio.incremental`), in blocks of edits, alternating rounds;
-* server, studio: what the studio does per edit -- the model takes the new AU12 value, the rig
-  evaluates the pose (incrementally), facer's Scene renders it, Pillow encodes a JPEG and base64 makes the
-  ``data:`` URL the page's ``<img>`` gets (:class:`facer.studio.pipeline.FacePipeline`);
+* server, studio: what the studio does per edit -- the model takes the new AU12 value, the
+  rig evaluates the pose (incrementally), facer's Scene renders it, Pillow encodes a JPEG and
+  base64 makes the ``data:`` URL the page's ``<img>`` gets
+  (:class:`facer.studio.pipeline.FacePipeline`);
 * server, straightforward: the same edit through a plain pyvista ``Plotter`` (its defaults:
   MSAA, ``screenshot()`` through ``vtkWindowToImageFilter``), the mesh's points and normals
   replaced, then the same JPEG + base64. It draws one plain material, without blush or
@@ -17,8 +18,8 @@ Measured in one run, on the built-in face at 640x480 (by default):
   changed and the image decoded) is taken with ``performance.now()``. This includes the
   websocket both ways, the server's work and the browser's decode.
 
-The server paths (studio and plotter) alternate edit by edit (A/B interleaved), so the machine's load hits both
-alike. Printed: median and 90th percentile of each, and the ratio of the medians.
+The server paths (studio and plotter) alternate edit by edit (A/B interleaved), so the
+machine's load hits both alike. Printed: median and 90th percentile of each, and the ratio of the medians.
 
     .venv/bin/python bench/studio.py [--size 640x480] [--samples 40] [--browser-samples 30]
 """

@@ -54,12 +54,11 @@ def run(args: argparse.Namespace) -> int:
     from facer.io.faces import face_animations, load_face
     from facer.io.presets import check_folder
     from facer.render.scene import parse_size
-    from facer.studio.app import Studio, port_free
+    from facer.studio.app import Studio, busy_port, port_free
 
     size = parse_size(args.size)
     if args.port and not port_free(args.host, args.port):  # before the face takes seconds
-        raise FacerError(f"port {args.port} on {args.host} is already in use (another facer "
-                         f"studio, or another server); choose another with --port N")
+        raise busy_port(args.host, args.port)
     folder = Path(args.presets).expanduser() if args.presets else None
     presets, problems = check_folder(folder)
     for err in problems:

@@ -24,7 +24,7 @@ from facer.errors import FacerError
 from facer.studio.layout import build_layout, state_key
 from facer.studio.model import StudioModel
 
-__all__ = ["Studio", "port_free"]
+__all__ = ["Studio", "port_free", "busy_port"]
 
 #: Arrow keys on the emotion plane move the point this far.
 KEY_STEP = 0.05
@@ -45,6 +45,12 @@ def port_free(host: str, port: int) -> bool:
         except OSError:
             return False
     return True
+
+
+def busy_port(host: str, port: int) -> FacerError:
+    """The error for a port another server listens on."""
+    return FacerError(f"port {port} on {host} is already in use (another facer studio, or "
+                      f"another server); choose another with --port N")
 
 
 class _Cancelled(Exception):
@@ -129,6 +135,7 @@ class Studio:
                 if isinstance(v, (int, float)) and float(v) != m.values[key]:
                     changed |= m.set_value(key, float(v))
             if changed:
+                self._leave_plane()
                 self._sync_aus()
                 self._touch()
 
@@ -150,6 +157,7 @@ class Studio:
                 return
             state.code_error = ""
             if changed:
+                self._leave_plane()
                 self._sync_aus(keep_code=True)
                 self._touch()
 
@@ -289,16 +297,18 @@ class Studio:
             if not same:
                 state.code = m.code()
                 state.code_error = ""
-        if m.source != "plane":
-            state.plane_weights = []
+
+    def _leave_plane(self) -> None:
+        """The face no longer shows a point of the plane: its marker and weights go."""
+        self.state.plane_mark = None
+        self.state.plane_text = "click or drag on the plane"
+        self.state.plane_weights = []
 
     def _sync_plane(self) -> None:
         state, m = self.state, self.model
         v, a = m.point
         state.plane_mark = [v, a]
         state.plane_text = f"valence {v:+.2f}  arousal {a:+.2f}"
-        state.plane_weights = [[n, f"{w:.2f}"] for n, w in
-                               sorted(m.weights.items(), key=lambda kv: -kv[1])]
         state.valence, state.arousal = f"{v:g}", f"{a:g}"
         self._sync_aus()
         state.plane_weights = [[n, f"{w:.2f}"] for n, w in
@@ -321,6 +331,7 @@ class Studio:
             state.clip_error = str(err)
             return
         state.clip_error = ""
+        self._leave_plane()
         state.clip_frames = len(player)
         state.clip_frame = 0
         state.clip_info = (f"{player.clip.name}: {len(player)} frames at {player.fps:g} fps "
@@ -448,8 +459,7 @@ class Studio:
         import signal
 
         if not port_free(host, port):
-            raise FacerError(f"port {port} on {host} is already in use (another facer studio, "
-                             f"or another server); choose another with --port N")
+            raise busy_port(host, port)
         os.environ.setdefault("TRAME_ARGS", "")  # trame must not parse facer's own arguments
         server = self.server
 

@@ -27,9 +27,10 @@ def _attr(text: str) -> str:
     return text.replace("&", "&amp;").replace('"', "&quot;")
 
 
-def _range(html, name: str, state: str, lo: float, hi: float, step: float, width: str = "100%",
+def _range(html, name: str, state: str, lo: float, hi: float, step: float, width: str = "",
            extra: tuple[str, ...] = ()) -> None:
-    html.Input(type="range", min=lo, max=hi, step=step, style=f"width: {width}",
+    size = f"width: {width}" if width else "flex: 1 1 0; min-width: 0"
+    html.Input(type="range", min=lo, max=hi, step=step, style=size,
                raw_attrs=[f'aria-label="{_attr(name)}"', f'v-model.number="{state}"', *extra])
 
 

@@ -236,9 +236,9 @@ class StudioModel:
         served = [s.key for s in self.sliders]
         if code is None:
             return UnknownNameError("AU", keys, served, f"the AU map of {self.character.name!r}")
+        numbers = " ".join(str(n) for n in sorted(s.number for s in self.sliders))
         return CodeError(f"{', '.join(keys)} is not in the AU map of face "
-                         f"{self.character.name!r}; it serves: "
-                         f"{' '.join(str(n) for n in sorted(s.number for s in self.sliders))}", code, column)
+                         f"{self.character.name!r}; it serves: {numbers}", code, column)
 
     def parse_code(self, code: str) -> dict[str, float]:
         """``parse_code`` plus a check that the face serves each AU; :class:`CodeError` (with

@@ -3,7 +3,7 @@ import sys
 
 from facer.cli import build_parser, main
 
-COMMANDS = {"gallery", "info", "plane", "play", "preset", "render"}
+COMMANDS = {"gallery", "info", "plane", "play", "preset", "render", "studio"}
 
 
 def test_every_command_is_registered_with_help():

@@ -166,3 +166,15 @@ def test_incremental_rig_matches_a_full_evaluation(face):
         assert got.channel_names == want.channel_names
     # edits of morph-only AUs went incrementally; head turns (joints) in full
     assert modes.count("incremental") > 10 and modes[0] == "full"
+
+
+def test_model_and_incremental_rig_import_no_web_or_vtk():
+    import subprocess
+    import sys
+
+    code = ("import sys, facer.studio.model, facer.studio.incremental; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('trame', 'trame_server', 'vtkmodules', 'pyvista', 'wslink')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, check=True).stdout.strip()
+    assert out == "[]"

@@ -63,7 +63,8 @@ class Server:
              "--presets", str(presets)],
             cwd=cwd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self._ready = threading.Event()
-        threading.Thread(target=self._read, args=(self.proc.stdout, self.lines), daemon=True).start()
+        threading.Thread(target=self._read, args=(self.proc.stdout, self.lines),
+                         daemon=True).start()
         threading.Thread(target=self._read, args=(self.proc.stderr, self.errors),
                          daemon=True).start()
 
