@@ -201,6 +201,26 @@ def test_moving_au12_changes_the_face_and_the_code(page, workdir):
     page.screenshot(path=workdir / "studio-au12.png")
 
 
+def test_left_right_split(page, workdir):
+    set_code(page, "12D")
+    wait_until(lambda: page.get_by_label("AU12", exact=True).input_value() == "0.75")
+    assert page.get_by_label("AU12L", exact=True).count() == 0
+    page.get_by_label("split AU12 left/right").first.check()
+    left = page.get_by_label("AU12L", exact=True)
+    left.wait_for(state="visible", timeout=WAIT)
+    assert page.get_by_label("AU12R", exact=True).input_value() == "0.75"
+    before = face_src(page)
+    left.fill("0.2")
+    after = wait_new_face(page, before)
+    wait_until(lambda: page.get_by_label("FACS code").input_value() == "L12:0.2+R12D")
+    # the subject's left is the picture's right: that side of the mouth changed most
+    diff = np.abs(picture(before) - picture(after))[240:]
+    assert diff[:, 320:].mean() > diff[:, :320].mean()
+    page.screenshot(path=workdir / "studio-split.png")
+    set_code(page, "12D")  # a bilateral code joins the halves again
+    page.get_by_label("AU12", exact=True).wait_for(state="visible", timeout=WAIT)
+
+
 def test_typing_a_code_sets_the_sliders(page, workdir):
     before = face_src(page)
     set_code(page, "6C+12D+25")
@@ -288,6 +308,13 @@ def test_opening_and_scrubbing_a_clip_changes_the_frame(page, workdir):
     after = wait_new_face(page, before)
     assert changed(before, after) > 0.003
     page.screenshot(path=workdir / "studio-clip.png")
+    page.get_by_role("button", name="play").click()
+    wait_until(lambda: int(frame.input_value()) > 50)
+    page.get_by_role("button", name="pause").click()
+    time.sleep(0.5)
+    stopped = frame.input_value()
+    time.sleep(0.5)
+    assert frame.input_value() == stopped
 
 
 def test_render_a_clip_to_video_from_the_page(page, workdir):
