@@ -90,6 +90,10 @@ def _au_panel(html, v3, model: StudioModel) -> None:
                         if not s.sides:
                             _au_row(html, s.key, s.key, title)
                             continue
+                        if not s.bilateral:  # only halves in this face's map: always apart
+                            for half in s.sides:
+                                _au_row(html, half, half, title)
+                            continue
                         split = f"split_{s.key}"
                         with html.Div(v_if=f"!{split}"):
                             _au_row(html, s.key, s.key, title, split, s.key)

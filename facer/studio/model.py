@@ -12,7 +12,9 @@ One :class:`AUSlider` per FACS action unit the face's AU map serves (``"AU12" in
 grouped by :data:`REGIONS`. An AU FACS scores one-sidedly (``AU_CATALOGUE[n].sided``) whose
 map defines or derives both halves has a left/right split: while split, its two halves
 ``AU12L`` / ``AU12R`` are set apart, otherwise the bilateral ``AU12``. Intensities are 0..1 in
-steps of :data:`STEP` (the letters A-E sit on that grid); the current face's AUs are
+steps of :data:`STEP` (the letters A-E sit on that grid). A map that defines only halves of an
+AU (a glTF with ARKit's ``mouthSmileLeft`` but no bilateral smile) gets just those halves,
+always apart; the current face's AUs are
 :meth:`StudioModel.aus` and its FACS code :meth:`StudioModel.code`.
 
 The face shown
@@ -58,19 +60,21 @@ STEP = 0.01
 
 @dataclass(frozen=True)
 class AUSlider:
-    """One AU of the panel: ``key`` ("AU12"), FACS ``number`` and ``name``, ``region``, and
-    ``sides`` ("AU12L", "AU12R") when it has a left/right split, else ()."""
+    """One AU of the panel: ``key`` ("AU12"), FACS ``number`` and ``name``, ``region``,
+    ``sides`` ("AU12L", "AU12R") when it has a left/right split, else (), and ``bilateral``:
+    whether the map serves the AU as a whole (else only its ``sides``, always split)."""
 
     key: str
     number: int
     name: str
     region: str
     sides: tuple[str, ...] = ()
+    bilateral: bool = True
 
     @property
     def keys(self) -> tuple[str, ...]:
-        """Every slider key of this AU: the bilateral one, then its halves."""
-        return (self.key, *self.sides)
+        """Every slider key of this AU: the bilateral one (if served), then its halves."""
+        return (self.key, *self.sides) if self.bilateral else self.sides
 
 
 def au_sliders(au_map) -> list[AUSlider]:
@@ -79,12 +83,13 @@ def au_sliders(au_map) -> list[AUSlider]:
     for region, numbers in REGIONS.items():
         for n in numbers:
             key = f"AU{n}"
-            if key not in au_map:
-                continue
             au = AU_CATALOGUE[n]
-            sides = ((f"{key}L", f"{key}R") if au.sided and f"{key}L" in au_map
-                     and f"{key}R" in au_map else ())
-            out.append(AUSlider(key, n, au.name, region, sides))
+            both = key in au_map
+            halves = tuple(h for h in (f"{key}L", f"{key}R") if au.sided and h in au_map)
+            if not both and not halves:
+                continue
+            sides = halves if (not both or len(halves) == 2) else ()
+            out.append(AUSlider(key, n, au.name, region, sides, bilateral=both))
     return out
 
 
@@ -124,9 +129,9 @@ class StudioModel:
         self.au_map = character.au_map
         self.letters = LetterTable()
         self.sliders = au_sliders(self.au_map)
-        self._slider_of = {k: s for s in self.sliders for k in s.keys}
+        self._slider_of = {k: s for s in self.sliders for k in (s.key, *s.sides)}
         self.values: dict[str, float] = {k: 0.0 for s in self.sliders for k in s.keys}
-        self.split: dict[str, bool] = {s.key: False for s in self.sliders if s.sides}
+        self.split: dict[str, bool] = {s.key: not s.bilateral for s in self.sliders if s.sides}
         self.source = "aus"
         self.folder = None if presets_folder is None else Path(presets_folder)
         self.animations = {a.name: a for a in animations}
@@ -199,7 +204,7 @@ class StudioModel:
         """Split the AU ``key`` into halves (each at the bilateral value) or join them (at the
         halves' mean)."""
         slider = self._slider_of[key]
-        if not slider.sides or self.split[slider.key] == bool(split):
+        if not slider.sides or not slider.bilateral or self.split[slider.key] == bool(split):
             return
         if split:
             for half in slider.sides:
@@ -214,14 +219,19 @@ class StudioModel:
         """Put the sliders at ``aus`` (``{key: 0..1}``, every other AU at zero)."""
         for k in self.values:
             self.values[k] = 0.0
-        for k in self.split:
-            self.split[k] = False
+        for s in self.sliders:
+            if s.sides:
+                self.split[s.key] = not s.bilateral
         for key, value in aus.items():
             number, side = split_key(key)
             base = f"AU{number}"
             slider = self._slider_of.get(base)
-            if slider is None:
+            if slider is None or not self.serves(key):
                 raise self._unserved([key])
+            if not side and not slider.bilateral:  # the whole AU: each half the face has
+                for half in slider.sides:
+                    self.values[half] = _tidy(_snap(value))
+                continue
             if side and not slider.sides:  # a half the face cannot split: the symmetric half
                 self.values[base] = _tidy(_snap(self.values[base] + value / 2.0))
                 continue
@@ -229,6 +239,14 @@ class StudioModel:
                 self.split[base] = True
             self.values[key if side else base] = _tidy(_snap(value))
         self.source = "aus"
+
+    def serves(self, key: str) -> bool:
+        """Whether the sliders can show AU ``key`` (``AU12``, ``AU12L``)."""
+        number, side = split_key(key)
+        slider = self._slider_of.get(f"AU{number}")
+        if slider is None:
+            return False
+        return side == "" or key in slider.sides or not slider.sides
 
     def _unserved(self, keys: Sequence[str], code: str | None = None, column: int = 1):
         from facer.errors import UnknownNameError
@@ -250,7 +268,7 @@ class StudioModel:
             if stripped:
                 start = column + len(part) - len(part.lstrip())
                 for key in parse_code(stripped, self.letters):  # one key, none for "0"
-                    if f"AU{split_key(key)[0]}" not in self._slider_of:
+                    if not self.serves(key):
                         raise self._unserved([key], code, start)
             column += len(part) + 1
         return aus
@@ -321,8 +339,7 @@ class StudioModel:
                 keys = (key + "L", key + "R") if key in sided else (key,)
                 for k in keys:
                     mix[k] = mix.get(k, 0.0) + weight * value
-        self.set_aus({k: v for k, v in mix.items() if _snap(v) > 0.0
-                      and f"AU{split_key(k)[0]}" in self._slider_of})
+        self.set_aus({k: v for k, v in mix.items() if _snap(v) > 0.0 and self.serves(k)})
         self.source = "plane"
 
     def load_preset(self, name: str, variant: str | None = None) -> Preset:
@@ -333,7 +350,7 @@ class StudioModel:
             raise UnknownNameError("preset", [name], self.presets, "the preset folder")
         preset = self.presets[name]
         shown = preset.variant(variant) if variant else preset
-        served = {k: v for k, v in shown.aus.items() if f"AU{split_key(k)[0]}" in self._slider_of}
+        served = {k: v for k, v in shown.aus.items() if self.serves(k)}
         self.set_aus(served)
         self.point = preset.at
         return preset

@@ -178,3 +178,38 @@ def test_model_and_incremental_rig_import_no_web_or_vtk():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_a_gltf_face_with_one_sided_targets_and_its_own_animation(tmp_path, model):
+    from facer.channel import Channel
+    from facer.io.faces import face_animations, load_face
+    from facer.io.gltf import WeightsAnimation, write_glb
+
+    kit = tmp_path / "kit"
+    kit.mkdir()
+    quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n"
+    (kit / "neutral.obj").write_text(quad)
+    (kit / "mouthSmile_L.obj").write_text(quad.replace("v 1 0 0\n", "v 1 0 0.5\n"))
+    (kit / "jawOpen.obj").write_text(quad.replace("v 0 1 0\n", "v 0 0.5 0\n"))
+    path = tmp_path / "face.glb"
+    write_glb(path, load_face(kit), [WeightsAnimation("open", {"jawOpen": Channel([(0, 0),
+                                                                                   (1, 1)])})])
+    face = load_face(path)
+    m = StudioModel(face, model.folder, model.presets, face_animations(path))
+    keys = {s.key: s for s in m.sliders}
+    # the map has a left smile only: that half alone, always apart; the jaw whole
+    assert keys["AU12"].keys == ("AU12L",) and not keys["AU12"].bilateral
+    assert keys["AU26"].keys == ("AU26",)
+    m.set_value("AU12L", 0.75)
+    assert m.code() == "L12D"
+    assert m.set_code("12C+26") and m.values["AU12L"] == 0.55 and m.code() == "L12C+26"
+    with pytest.raises(CodeError) as err:
+        m.set_code("26+R12")
+    assert err.value.column == 4 and "AU12R" in str(err.value)
+    m.pick((0.8, 0.45))  # happiness: its AU6 is not in this face, AU12 shows on the left
+    assert m.values["AU12L"] == 0.75
+    player = m.open_clip("open")
+    assert m.source == "clip" and player.clip.name == "open"
+    start = m.dof_values().copy()
+    m.set_frame(len(player) - 1)
+    assert m.dof_values()[0, face.dofs.index("jawOpen")] > start[0, face.dofs.index("jawOpen")]
