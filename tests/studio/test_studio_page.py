@@ -208,7 +208,9 @@ def test_left_right_split(page, workdir):
     page.get_by_label("split AU12 left/right").first.check()
     left = page.get_by_label("AU12L", exact=True)
     left.wait_for(state="visible", timeout=WAIT)
-    assert page.get_by_label("AU12R", exact=True).input_value() == "0.75"
+    # both halves start at the bilateral value
+    wait_until(lambda: page.get_by_label("AU12R", exact=True).input_value() == "0.75")
+    assert left.input_value() == "0.75"
     before = face_src(page)
     left.fill("0.2")
     after = wait_new_face(page, before)
