@@ -223,7 +223,9 @@ class Studio:
             state.preset_name, state.preset_source = p.name, p.source
             state.preset_description = p.description
             state.valence, state.arousal = f"{p.at[0]:g}", f"{p.at[1]:g}"
+            self._leave_plane()
             state.plane_mark = list(p.at)
+            state.plane_text = f"{p.name}: valence {p.at[0]:+.2f}  arousal {p.at[1]:+.2f}"
             state.preset_error = ""
             self._sync_aus()
             self._touch()

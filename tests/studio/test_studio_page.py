@@ -269,6 +269,38 @@ def test_a_click_on_the_plane_changes_the_face(page, workdir):
     page.screenshot(path=workdir / "studio-plane.png")
 
 
+def choose(page, label: str, option: str) -> None:
+    """Pick ``option`` in the Vuetify select labelled ``label``."""
+    page.locator(".v-select", has=page.get_by_label(label, exact=True)).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def test_a_preset_and_its_variant_load_onto_the_sliders(page, workdir):
+    choose(page, "preset", "happiness")
+    wait_until(lambda: page.get_by_label("FACS code").input_value() == "6C+12D")
+    assert page.get_by_label("preset name").input_value() == "happiness"
+    assert page.get_by_label("valence", exact=True).input_value() == "0.8"
+    assert page.get_by_label("point").inner_text().startswith("happiness: valence +0.80")
+    assert page.get_by_label("preset weights").inner_text().strip() == ""
+    choose(page, "variant", "open_smile")
+    wait_until(lambda: page.get_by_label("FACS code").input_value() == "6C+12D+25")
+    assert page.get_by_label("AU25", exact=True).input_value() == "1"
+    page.screenshot(path=workdir / "studio-preset-variant.png")
+
+
+def test_camera_views_and_orbit(page, workdir):
+    before = face_src(page)
+    choose(page, "camera", "profile")
+    profile = wait_new_face(page, before)
+    assert changed(before, profile) > 0.05
+    assert page.get_by_label("azimuth", exact=True).input_value() == "90"
+    page.get_by_label("azimuth", exact=True).fill("-40")
+    wait_new_face(page, profile)
+    page.screenshot(path=workdir / "studio-orbit.png")
+    choose(page, "camera", "front")
+    wait_until(lambda: page.get_by_label("azimuth", exact=True).input_value() == "0")
+
+
 def test_save_preset_writes_a_file_preset_validate_accepts(page, workdir):
     set_code(page, "1B+2B+5A+25")
     page.get_by_label("preset name").fill("wonder")
