@@ -739,6 +739,12 @@ class Scene:
         self.close()
 
     @property
+    def vtk_camera(self):
+        """The scene's ``vtkCamera`` (aim it with :meth:`set_camera`); another renderer that
+        shares it sees exactly this scene's view (e.g. :mod:`facer.render.masks`)."""
+        return self._camera
+
+    @property
     def parts(self) -> dict[str, shading.Material]:
         """Part name -> the material it is drawn with."""
         return {p.name: p.material for p in self._parts}

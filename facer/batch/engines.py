@@ -1,0 +1,101 @@
+"""Where items render: ``local`` (a process pool) or ``dask`` (dask.distributed).
+
+Both send work out in chunks of items (:func:`chunked`) to workers that keep their built faces
+and scenes between chunks (:mod:`facer.batch.worker`), and hand each finished chunk to
+``on_result(id, files)``: ``files`` is ``{relative path: bytes}`` when the bytes came back to
+the client (which then writes them), or None when the worker wrote them into the shared output
+folder itself. Items render the same bytes on any worker, so neither the engine nor the number
+of workers changes the dataset.
+
+``local``: a ``multiprocessing`` pool (spawned processes) of ``workers`` processes; workers
+ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (files in progress stay under
+their hidden temporary names).
+
+``dask``: with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``), chunks go to that
+cluster; without it a ``LocalCluster`` of ``workers`` single-threaded worker processes on
+127.0.0.1 starts and stops with the run. ``gather=True`` returns the bytes to the client (for
+workers that do not share the output folder); otherwise workers write into ``out``, which must
+be the same path on every worker. Input files (face files, clips) are read by the workers, at
+the paths the sweep gives.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from facer.batch.items import Item
+from facer.batch.sweep import Sweep
+from facer.errors import FacerError
+
+__all__ = ["ENGINES", "chunked", "run_local", "run_dask", "chunk_size"]
+
+ENGINES = ("local", "dask")
+MAX_CHUNK = 8
+
+
+def chunk_size(n_items: int, workers: int) -> int:
+    """Items per chunk: about four chunks per worker, at most :data:`MAX_CHUNK`."""
+    return max(1, min(MAX_CHUNK, math.ceil(n_items / max(1, 4 * workers))))
+
+
+def chunked(items: list[Item], size: int) -> list[list[Item]]:
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, gather: bool,
+              on_result: Callable) -> None:
+    import multiprocessing
+
+    from facer.batch.worker import render_chunk, worker_init
+
+    ctx = multiprocessing.get_context("spawn")
+    target = None if gather else out
+    pool = ctx.Pool(processes=workers, initializer=worker_init)
+    try:
+        pending = [pool.apply_async(render_chunk, (sweep, chunk, target)) for chunk in chunks]
+        for job in pending:  # in submission order; the pool runs ahead of the client
+            for item_id, files in job.get():
+                on_result(item_id, files)
+        pool.close()
+        pool.join()
+    except BaseException:
+        pool.terminate()
+        pool.join()
+        raise
+
+
+def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
+             scheduler: str | None, gather: bool, on_result: Callable) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise FacerError("the dask engine needs dask.distributed, which is not installed: "
+                         "pip install 'facer[dask]'") from None
+    import contextlib
+    import logging
+
+    from facer.batch.worker import render_chunk
+
+    target = None if gather else out
+    with contextlib.ExitStack() as stack:
+        if scheduler:
+            try:
+                client = stack.enter_context(Client(scheduler, timeout="20s"))
+            except OSError as err:
+                raise FacerError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
+                                 f"({err})") from None
+        else:
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0))
+            client = stack.enter_context(Client(cluster))
+        futures = [client.submit(render_chunk, sweep, chunk, target, pure=False)
+                   for chunk in chunks]
+        try:
+            for fut in as_completed(futures):
+                for item_id, files in fut.result():
+                    on_result(item_id, files)
+        except BaseException:
+            client.cancel(futures)
+            raise

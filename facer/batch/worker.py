@@ -1,0 +1,334 @@
+"""Rendering items: what runs in a worker process (of the local pool or a Dask worker).
+
+    results = render_chunk(sweep, items, out=None)   # [(id, {relative path: bytes}), ...]
+    render_chunk(sweep, items, out="dataset/")        # writes them itself: [(id, None), ...]
+
+A worker keeps what is costly to make between items (module state, one copy per process):
+built faces (per identity and resolution), their scenes and mask renderers (per face, size
+and anti-aliasing; the camera is re-aimed per item), emotion planes and AU readers. A scene
+re-aimed gives the same pixels as a new one (a test checks), so what a worker rendered before
+never changes an item's bytes.
+
+Files of an item, in the order they are written (the label last: its presence marks the item
+done): ``images/<id>.png`` (stills) or ``clips/<id>.mp4``, ``masks/<id>.png`` (stills) or
+``masks/<id>/<frame>.png`` (clips), ``labels/<id>.json`` (one line of ``labels.jsonl``).
+
+Face resolution: the built-in face is built at :func:`auto_resolution` skin vertices for the
+image unless the sweep gives ``resolution``: about 0.08 per pixel of the image's shorter side
+squared (18 000 at 480 pixels, the default face), rounded to 1000, within the face's range.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from facer.batch.items import Item
+from facer.batch.labels import AUReader, camera_labels, head_pose, round_floats
+from facer.batch.sweep import Sweep, parse_point
+
+__all__ = ["render_chunk", "render_item", "auto_resolution", "face_resolution",
+           "write_files", "clear_caches"]
+
+_FACES: dict = {}
+_SCENES: dict = {}
+_PLANES: dict = {}
+_READERS: dict = {}
+_IDENT: dict = {}
+RES_PER_PIXEL2 = 0.078
+
+
+def auto_resolution(size) -> int:
+    """Skin vertices of the built-in face for an image of ``size`` (W, H)."""
+    from facer.face import MAX_RESOLUTION, MIN_RESOLUTION
+
+    side = min(int(size[0]), int(size[1]))
+    res = int(round(RES_PER_PIXEL2 * side * side / 1000.0)) * 1000
+    return int(min(max(res, MIN_RESOLUTION), MAX_RESOLUTION))
+
+
+def face_resolution(sweep: Sweep) -> int:
+    return sweep.resolution if sweep.resolution is not None else auto_resolution(sweep.size)
+
+
+def clear_caches() -> None:
+    """Close the kept scenes and forget kept faces (tests; a worker keeps them)."""
+    for scene, masks in _SCENES.values():
+        masks.close()
+        scene.close()
+    for d in (_FACES, _SCENES, _PLANES, _READERS, _IDENT):
+        d.clear()
+
+
+def _face(sweep: Sweep, identity: str):
+    res = face_resolution(sweep)
+    key = (identity, res) if identity == "builtin" else (str(sweep.resolve(identity)), None)
+    hit = _FACES.get(key)
+    if hit is None:
+        if identity == "builtin":
+            from facer.face import builtin_face
+
+            face = builtin_face(res)
+            label = {"name": "builtin", "resolution": res}
+        else:
+            from facer.io.faces import load_face
+
+            path = sweep.resolve(identity)
+            face = load_face(path)
+            label = {"name": face.name, "file": identity, "sha256": _file_hash(path)}
+        label.update(vertices=int(face.mesh.n_vertices),
+                     triangles=int(len(face.mesh.triangles)))
+        hit = _FACES[key] = (face, label)
+    return hit
+
+
+def _file_hash(path: Path) -> str:
+    h = hashlib.sha256()
+    files = [path] if path.is_file() else sorted(q for q in path.rglob("*") if q.is_file())
+    for f in files:
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _scene(sweep: Sweep, identity: str, face, size):
+    key = (identity, face_resolution(sweep), tuple(size), sweep.aa, sweep.masks)
+    hit = _SCENES.get(key)
+    if hit is None:
+        from facer.render.masks import PartMasks
+        from facer.render.scene import Scene
+
+        scene = Scene(face, camera="front", size=size, aa=sweep.aa)
+        masks = PartMasks(scene)
+        hit = _SCENES[key] = (scene, masks)
+    return hit
+
+
+def _reader(face):
+    if face.au_map is None:
+        return None
+    hit = _READERS.get(id(face))
+    if hit is None:
+        hit = _READERS[id(face)] = (face, AUReader(face.au_map, face.dofs))
+    return hit[1]
+
+
+def _plane(face, method):
+    key = (id(face), method)
+    hit = _PLANES.get(key)
+    if hit is None:
+        from facer.emotion import EmotionPlane
+
+        hit = _PLANES[key] = (face, EmotionPlane.for_character(face, method=method))
+    return hit[1]
+
+
+def _expression(sweep: Sweep, face, spec: str):
+    """``(values (T, K) or None, requested AUs {key: value} or None, extra labels, clip)``:
+    T = 1 values for a pose; a clip spec gives its Clip instead."""
+    from facer.errors import FacerError
+
+    dofs = face.dofs
+    form, _, rest = spec.partition(":")
+    extra: dict = {}
+    if spec == "neutral":
+        return dofs.defaults[None].copy(), {}, extra, None
+    if form == "clip":
+        from facer.io.clips import load_clip
+
+        return None, None, extra, load_clip(sweep.resolve(rest), face)
+    if face.au_map is None:
+        raise FacerError(f"face {face.name!r} has no AU map, so {spec!r} cannot move it")
+    if form == "preset":
+        from facer.emotion import load_presets, preset_values
+
+        name, _, variant = rest.partition(":")
+        preset = load_presets()[name]
+        shown = preset.variant(variant) if variant else preset
+        extra = {"valence": preset.at[0], "arousal": preset.at[1],
+                 "preset_weights": {name: 1.0}}
+        return preset_values(preset, face, variant or None)[None], dict(shown.aus), extra, None
+    if form == "aus":
+        from facer.facs import parse_code
+
+        aus = parse_code(rest)
+        return face.au_map.to_values(aus, dofs), aus, extra, None
+    if form == "at":
+        from facer.emotion import load_presets
+
+        point = np.array([parse_point(rest)])
+        plane = _plane(face, sweep.method)
+        values = plane.blend(point)
+        if plane.dof_names != dofs.names:
+            values = dofs.remap(values, plane.dof_names)
+        w = plane.weights(point)[0]
+        presets = load_presets()
+        weights = {n: float(x) for n, x in zip(plane.names, w) if x > 0}
+        aus: dict[str, float] = {}
+        for n, x in weights.items():
+            for k, v in presets[n].aus.items() if n in presets else ():
+                aus[k] = aus.get(k, 0.0) + x * v
+        extra = {"valence": float(point[0, 0]), "arousal": float(point[0, 1]),
+                 "preset_weights": weights}
+        return values, aus, extra, None
+    raise FacerError(f"unknown expression spec {spec!r}")
+
+
+def _view(scene) -> tuple[np.ndarray, float]:
+    cam = scene.vtk_camera
+    m = cam.GetViewTransformMatrix()
+    V = np.array([[m.GetElement(r, c) for c in range(4)] for r in range(4)])
+    return V, float(cam.GetViewAngle())
+
+
+def _frame_labels(face, scene, masks, frame, i, resolved_row, reader, requested, R, t,
+                  depth) -> dict:
+    names = list(face.landmarks)
+    out: dict = {}
+    if reader is not None:
+        shown = reader.read(resolved_row[None], None if requested is None else requested)[0]
+        out["aus"] = reader.as_dict(shown)
+    out["head_pose"] = head_pose(face, resolved_row[None], R, t)[0]
+    if names:
+        P = frame.points[i][[face.landmarks[n] for n in names]]
+        xy = scene.project(P)
+        vis = masks.visible(P, depth)
+        out["landmarks_2d"] = {n: [float(x), float(y), bool(v)]
+                               for n, (x, y), v in zip(names, xy, vis)}
+    return out
+
+
+def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
+    """Render one item: ``{relative path: bytes}`` in writing order (the label last)."""
+    from facer.render.masks import mask_png
+    from facer.render.scene import parse_camera
+
+    face, ident = _face(sweep, item.identity)
+    size = sweep.size
+    scene, masks = _scene(sweep, item.identity, face, size)
+    az, el = parse_camera(item.camera)
+    scene.set_camera((az, el))
+    V, angle = _view(scene)
+    cam = camera_labels(V, angle, size, az, el)
+    R = np.array(cam["extrinsics"]["R"])
+    t = np.array(cam["extrinsics"]["t"])
+    values, aus, extra, clip = _expression(sweep, face, item.expression)
+    reader = _reader(face)
+    label: dict = {"id": item.id, "index": item.index,
+                   "spec": {"expression": item.expression, "identity": item.identity,
+                            "camera": item.camera},
+                   "kind": sweep.kind}
+    files: dict[str, bytes] = {}
+    res = face_resolution(sweep) if item.identity == "builtin" else None
+    render = {"size": list(size), "aa": sweep.aa, "face_resolution": res,
+              "vertices": ident["vertices"], "triangles": ident["triangles"]}
+    if sweep.kind == "still":
+        resolved = face.pose_values(values)
+        frame = face.evaluate(values)
+        image = scene.render(frame)
+        files[f"images/{item.id}.png"] = _png(image)
+        ids, depth = masks.render(frame)
+        if sweep.masks:
+            files[f"masks/{item.id}.png"] = mask_png(ids)
+        requested = None if reader is None else reader.requested(aus)
+        per = _frame_labels(face, scene, masks, frame, 0, resolved[0], reader, requested, R, t,
+                            depth)
+        label.update(image=f"images/{item.id}.png",
+                     mask=f"masks/{item.id}.png" if sweep.masks else None)
+        label.update(identity=ident, **per, **extra, camera=cam, render=render)
+    else:
+        files.update(_render_clip(sweep, item, face, scene, masks, values, aus, clip, reader,
+                                  R, t, label))
+        label.update(identity=ident, **extra, camera=cam, render=render)
+        label["frames"] = label.pop("frames")  # per-frame labels last
+    files[f"labels/{item.id}.json"] = (json.dumps(round_floats(label), separators=(",", ":"))
+                                       + "\n").encode("utf-8")
+    return files
+
+
+def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader, R, t,
+                 label) -> dict[str, bytes]:
+    from facer.render.masks import mask_png
+    from facer.render.video import VideoWriter
+
+    fps = sweep.fps
+    if clip is not None:
+        from facer.player import Player
+
+        player = Player(face, clip, fps=fps)
+        times = player.times()
+        pose = player.pose_at(times)
+        resolved = face.pose_values(pose)
+        requested = None
+    else:
+        n = max(1, int(round(sweep.duration * fps)))
+        times = np.arange(n) / fps
+        s = np.clip(times / sweep.duration, 0.0, 1.0)
+        s = s * s * (3.0 - 2.0 * s)                        # smoothstep: neutral -> the pose
+        d = face.dofs.defaults
+        raw = d[None] + s[:, None] * (values[0] - d)[None]
+        resolved = face.pose_values(raw)
+        requested = None if reader is None else s[:, None] * reader.requested(aus)[None]
+    frames = face.evaluate(resolved)
+    files: dict[str, bytes] = {}
+    per_frame = []
+    with tempfile.TemporaryDirectory(prefix="facer-batch-") as tmp:
+        target = Path(tmp) / f"{item.id}.mp4"
+        with VideoWriter(target, sweep.size, fps) as video:
+            for i in range(len(frames)):
+                video.write(scene.render(frames, i), copy=False)
+                ids, depth = masks.render(frames, i)
+                if sweep.masks:
+                    files[f"masks/{item.id}/{i:04d}.png"] = mask_png(ids)
+                req = None if requested is None else requested[i]
+                per = _frame_labels(face, scene, masks, frames, i, resolved[i], reader, req,
+                                    R, t, depth)
+                per_frame.append({"frame": i, "t": float(times[i]), **per})
+        video_bytes = target.read_bytes()
+    out = {f"clips/{item.id}.mp4": video_bytes, **files}
+    label.update(video=f"clips/{item.id}.mp4", fps=fps, frame_count=len(per_frame),
+                 masks=f"masks/{item.id}/" if sweep.masks else None, frames=per_frame)
+    return out
+
+
+def _png(image: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image)).save(buf, format="PNG", compress_level=6)
+    return buf.getvalue()
+
+
+def write_files(out: str | os.PathLike[str], files: dict[str, bytes]) -> None:
+    """Write an item's files under ``out``, each atomically, in order (the label last)."""
+    from facer.io.atomic import atomic_write_bytes
+
+    root = Path(out)
+    for rel, data in files.items():
+        atomic_write_bytes(root / rel, data)
+
+
+def render_chunk(sweep: Sweep, items: list[Item], out: str | None = None) -> list:
+    """Render ``items`` in turn: ``[(id, files)]``, or with ``out`` (a folder the worker can
+    write) write them and return ``[(id, None)]``."""
+    results = []
+    for item in items:
+        files = render_item(sweep, item)
+        if out is not None:
+            write_files(out, files)
+            results.append((item.id, None))
+        else:
+            results.append((item.id, files))
+    return results
+
+
+def worker_init() -> None:
+    """Process-pool initialiser: Ctrl-C is the client's to handle (it stops the pool)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -1,0 +1,270 @@
+"""Part-id masks: which mesh part each pixel of a :class:`~facer.render.scene.Scene` shows.
+
+    masks = PartMasks(scene)                  # shares the scene's camera
+    ids, depth = masks.render(frame)          # (H, W) uint8 part ids, (H, W) float32 depth
+    png = mask_png(ids)                       # a paletted PNG: pixel value = part id
+
+The mask is drawn by its own offscreen renderer of the scene's size (no anti-aliasing, no
+lighting, no blending): one actor holding every opaque triangle, each coloured by its part's
+id through :data:`PALETTE`, under the scene's own ``vtkCamera``. Colours are decoded back to
+ids exactly (each pixel is a palette colour; decoding takes the nearest one). Parts drawn with
+opacity below 0.5 (a cornea) are left out: what shows through them is what the mask names.
+
+Part ids. The documented parts have fixed ids (:data:`PART_IDS`): 0 background, 1 skin,
+2 brows, 3 sclera, 4 iris, 5 pupil, 6 lips, 7 teeth, 8 tongue, 9 mouth interior (part
+``mouth``), 10 hair, 11 ears, 12 neck, 13 eyelashes, 14 gums. Any other part name gets an id
+in 64..255 from a CRC-32 of its name (:func:`part_id`; collisions within one face move on to
+the next free id in name order), so the same name maps to the same id on every face and run.
+Triangles in no part are skin. ``depth`` is the window depth 0..1 (1: background), used to
+tell whether a point is hidden (:meth:`PartMasks.visible`).
+"""
+
+from __future__ import annotations
+
+import io
+import zlib
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from facer.errors import RenderError, ShapeError
+
+__all__ = ["PART_IDS", "PALETTE", "part_id", "part_ids", "PartMasks", "mask_png",
+           "read_mask_png"]
+
+#: Fixed ids of the documented part names ("mouth" is the mouth interior).
+PART_IDS: dict[str, int] = {
+    "background": 0, "skin": 1, "brows": 2, "sclera": 3, "iris": 4, "pupil": 5, "lips": 6,
+    "teeth": 7, "tongue": 8, "mouth": 9, "hair": 10, "ears": 11, "neck": 12, "eyelashes": 13,
+    "gums": 14,
+}
+_FIXED_COLOURS = {
+    0: (0, 0, 0), 1: (224, 172, 140), 2: (90, 56, 30), 3: (240, 240, 240), 4: (40, 120, 200),
+    5: (10, 10, 60), 6: (200, 40, 60), 7: (255, 255, 160), 8: (240, 110, 170),
+    9: (100, 0, 40), 10: (140, 90, 20), 11: (250, 140, 60), 12: (170, 120, 220),
+    13: (40, 200, 120), 14: (255, 60, 200),
+}
+UNKNOWN_IDS = (64, 256)  # ids of parts with other names: [64, 256)
+
+
+def _palette() -> np.ndarray:
+    """(256, 3) uint8: the fixed colours, then distinct colours for the other ids."""
+    pal = np.zeros((256, 3), np.uint8)
+    for i in range(256):
+        if i in _FIXED_COLOURS:
+            pal[i] = _FIXED_COLOURS[i]
+        else:  # a bit-reversed spread over the RGB cube: neighbours in id look unlike
+            r = int(f"{i:08b}"[::-1], 2)
+            pal[i] = ((r * 37) % 256, (i * 91 + 40) % 256, (r * 173 + i * 29) % 256)
+    if len({tuple(c) for c in pal}) != 256:  # the decoder needs distinct colours
+        raise RuntimeError("mask palette: colours are not distinct")
+    return pal
+
+
+#: Part id -> sRGB colour (the PNG palette of the masks), (256, 3) uint8.
+PALETTE: np.ndarray = _palette()
+
+
+def part_id(name: str) -> int:
+    """The id of a part name: fixed for the documented names, else 64 + CRC-32 mod 192."""
+    if name in PART_IDS:
+        return PART_IDS[name]
+    lo, hi = UNKNOWN_IDS
+    return lo + zlib.crc32(name.encode("utf-8")) % (hi - lo)
+
+
+def part_ids(names: Sequence[str]) -> dict[str, int]:
+    """Ids for a face's part names, distinct: fixed ones first, the others by :func:`part_id`
+    in name order, moving past ids already taken."""
+    out = {n: PART_IDS[n] for n in names if n in PART_IDS}
+    taken = set(out.values()) | {0}
+    lo, hi = UNKNOWN_IDS
+    for n in sorted(set(names) - set(out)):
+        k = part_id(n)
+        for _ in range(hi - lo):
+            if k not in taken:
+                break
+            k = lo + (k - lo + 1) % (hi - lo)
+        else:
+            raise ShapeError(f"mask: more than {hi - lo} part names without a fixed id")
+        out[n] = k
+        taken.add(k)
+    return out
+
+
+class PartMasks:
+    """An id renderer sharing a scene's camera and size; see the module docstring.
+
+    ``opaque_below`` : parts whose material opacity is below it are left out.
+    """
+
+    def __init__(self, scene, opaque_below: float = 0.5) -> None:
+        import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (OpenGL factories)
+        from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+        from vtkmodules.vtkCommonCore import vtkFloatArray, vtkPoints, vtkUnsignedCharArray
+        from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
+        from vtkmodules.vtkRenderingCore import (vtkActor, vtkPolyDataMapper, vtkRenderer,
+                                                 vtkRenderWindow)
+
+        from facer.render import shading
+        from facer.render.scene import _id_array_type
+
+        mesh = scene.mesh
+        self.size = scene.size
+        self.n_points = scene.n_points
+        m = len(mesh.triangles)
+        given = dict(getattr(mesh, "parts", None) or {})
+        materials = getattr(mesh, "materials", None) or {}
+        self.ids = part_ids(list(given) + ["skin"])
+        tri_id = np.full(m, self.ids["skin"], np.uint8)  # triangles in no part: skin
+        keep = np.ones(m, bool)
+        for name, index in given.items():
+            index = np.asarray(index, np.int64).ravel()
+            tri_id[index] = self.ids[name]
+            if shading.material_for(name, materials.get(name)).opacity < opaque_below:
+                keep[index] = False
+        tris = np.asarray(mesh.triangles, np.int64)[keep]
+        colours = PALETTE[tri_id[keep]]
+
+        poly = vtkPolyData()
+        pts = numpy_to_vtk(np.asarray(mesh.points, np.float32), deep=True)
+        self._points = vtk_to_numpy(pts).reshape(-1, 3)
+        self._pts_arr = pts
+        vpts = vtkPoints()
+        vpts.SetData(pts)
+        poly.SetPoints(vpts)
+        cells = vtkCellArray()
+        cells.SetData(3, numpy_to_vtk(tris.ravel(), deep=True, array_type=_id_array_type()))
+        poly.SetPolys(cells)
+        col = numpy_to_vtk(np.ascontiguousarray(colours), deep=True)
+        col.SetName("part")
+        poly.GetCellData().SetScalars(col)
+        mapper = vtkPolyDataMapper()
+        mapper.SetInputData(poly)
+        mapper.ScalarVisibilityOn()
+        mapper.SetColorModeToDirectScalars()
+        mapper.SetScalarModeToUseCellData()
+        actor = vtkActor()
+        actor.SetMapper(mapper)
+        actor.GetProperty().LightingOff()
+        self._ren = ren = vtkRenderer()
+        ren.SetBackground(*(PALETTE[0] / 255.0))
+        ren.AutomaticLightCreationOff()
+        ren.GetCullers().RemoveAllItems()
+        ren.SetActiveCamera(scene.vtk_camera)
+        ren.AddActor(actor)
+        self._camera = scene.vtk_camera
+        self._win = win = vtkRenderWindow()
+        win.SetOffScreenRendering(1)
+        win.SetMultiSamples(0)
+        win.SetAlphaBitPlanes(0)
+        win.SetSize(*self.size)
+        win.AddRenderer(ren)
+        self._pixels = vtkUnsignedCharArray()
+        self._depth = vtkFloatArray()
+        # colour -> id: a lookup over the 24-bit colour of each palette entry
+        key = PALETTE.astype(np.int64) @ np.array([65536, 256, 1])
+        self._key_order = np.argsort(key)
+        self._key_sorted = key[self._key_order]
+
+    def render(self, frame=None, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Frame ``i``'s part ids ``(H, W) uint8`` and window depth ``(H, W) float32``
+        (row 0 at the top, like the scene's images)."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        if self._win is None:
+            raise RenderError("these masks were closed")
+        if frame is not None:
+            P = np.asarray(frame.points[i])
+            if P.shape != (self.n_points, 3):
+                raise ShapeError(f"frame points: expected shape ({self.n_points}, 3), got "
+                                 f"{P.shape}")
+            self._points[:] = P
+            self._pts_arr.Modified()
+        self._win.Render()
+        W, H = self.size
+        if not self._win.GetPixelData(0, 0, W - 1, H - 1, 0, self._pixels, 0):
+            raise RenderError("reading the mask back from the render window failed")
+        rgb = vtk_to_numpy(self._pixels).reshape(H, W, 3)[::-1].astype(np.int64)
+        self._win.GetZbufferData(0, 0, W - 1, H - 1, self._depth)
+        depth = vtk_to_numpy(self._depth).reshape(H, W)[::-1].astype(np.float32)
+        key = rgb @ np.array([65536, 256, 1])
+        pos = np.clip(np.searchsorted(self._key_sorted, key), 0, 255)
+        exact = self._key_sorted[pos] == key
+        if not exact.all():
+            raise RenderError(f"mask: {int((~exact).sum())} pixels are not palette colours "
+                              "(the renderer blended or dithered them)")
+        ids = self._key_order[pos].astype(np.uint8)
+        return ids, depth
+
+    def visible(self, points: np.ndarray, depth: np.ndarray, tol: float = 0.25) -> np.ndarray:
+        """``(N,) bool``: world ``points (N, 3)`` in the image and not hidden by a surface
+        nearer than ``tol`` (scene units, along the view) in the 3x3 pixels around them."""
+        W, H = self.size
+        cam = self._camera
+        m = cam.GetCompositeProjectionTransformMatrix(W / H, -1.0, 1.0)
+        M = np.array([[m.GetElement(r, c) for c in range(4)] for r in range(4)])
+        P = np.asarray(points, np.float64).reshape(-1, 3)
+        clip = np.c_[P, np.ones(len(P))] @ M.T
+        ndc = clip[:, :3] / clip[:, 3:4]
+        col = (ndc[:, 0] + 1.0) / 2.0 * W - 0.5
+        row = (1.0 - ndc[:, 1]) / 2.0 * H - 0.5
+        near, far = cam.GetClippingRange()
+
+        def eye_distance(z_window):
+            z_ndc = 2.0 * np.asarray(z_window, np.float64) - 1.0
+            return 2.0 * near * far / (far + near - z_ndc * (far - near))
+
+        own = eye_distance((ndc[:, 2] + 1.0) / 2.0)
+        c0, r0 = np.round(col).astype(np.int64), np.round(row).astype(np.int64)
+        inside = (c0 >= 0) & (c0 < W) & (r0 >= 0) & (r0 < H) & (np.abs(ndc[:, 2]) <= 1.0)
+        out = np.zeros(len(P), bool)
+        for k in np.flatnonzero(inside):
+            rs = slice(max(r0[k] - 1, 0), min(r0[k] + 2, H))
+            cs = slice(max(c0[k] - 1, 0), min(c0[k] + 2, W))
+            surface = eye_distance(depth[rs, cs])
+            out[k] = bool((surface >= own[k] - tol).any())
+        return out
+
+    def close(self) -> None:
+        if self._win is not None:
+            self._win.Finalize()
+            self._win = None
+
+    def __enter__(self) -> PartMasks:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def mask_png(ids: np.ndarray) -> bytes:
+    """A paletted PNG of ``ids (H, W) uint8``: pixel values are part ids, the palette is
+    :data:`PALETTE`."""
+    from PIL import Image
+
+    ids = np.asarray(ids)
+    if ids.ndim != 2 or ids.dtype != np.uint8:
+        raise ShapeError(f"mask: expected an (H, W) uint8 array of part ids, got {ids.dtype} "
+                         f"{ids.shape}")
+    im = Image.fromarray(np.ascontiguousarray(ids), mode="P")
+    im.putpalette(PALETTE.ravel().tolist())
+    buf = io.BytesIO()
+    im.save(buf, format="PNG", compress_level=6)
+    return buf.getvalue()
+
+
+def read_mask_png(data: bytes | str) -> np.ndarray:
+    """The part ids ``(H, W) uint8`` of a mask PNG (bytes or a path)."""
+    from PIL import Image
+
+    src = io.BytesIO(data) if isinstance(data, (bytes, bytearray)) else data
+    with Image.open(src) as im:
+        if im.mode != "P":
+            raise ShapeError(f"mask: expected a paletted PNG, got mode {im.mode}")
+        return np.asarray(im).copy()
+
+
+def id_names(ids: Mapping[str, int]) -> dict[int, str]:
+    """Inverse of a part -> id map (with 0 -> background)."""
+    return {0: "background", **{v: k for k, v in ids.items()}}
