@@ -9,7 +9,7 @@ of workers changes the dataset.
 
 ``local``: a ``multiprocessing`` pool (spawned processes) of ``workers`` processes; workers
 ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (files in progress stay under
-their hidden temporary names).
+their hidden temporary names). With one worker the client process renders itself.
 
 ``dask``: with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``), chunks go to that
 cluster; without it a ``LocalCluster`` of ``workers`` single-threaded worker processes on
@@ -49,8 +49,13 @@ def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, ga
 
     from facer.batch.worker import render_chunk, worker_init
 
-    ctx = multiprocessing.get_context("spawn")
     target = None if gather else out
+    if workers == 1:  # this process is the worker: no start-up, nothing to pickle
+        for chunk in chunks:
+            for item_id, files in render_chunk(sweep, chunk, target):
+                on_result(item_id, files)
+        return
+    ctx = multiprocessing.get_context("spawn")
     pool = ctx.Pool(processes=workers, initializer=worker_init)
     try:
         pending = [pool.apply_async(render_chunk, (sweep, chunk, target)) for chunk in chunks]

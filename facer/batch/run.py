@@ -79,6 +79,11 @@ def run_batch(sweep: Sweep, out: str | os.PathLike[str], engine: str = "local",
         todo = todo[:limit]
     out_abs = str(ds.out.resolve())
     rendered = 0
+    if todo and not scheduler:
+        # probe the GL window once here: worker processes inherit the answer (FACER_GL_WINDOW)
+        from facer.render.offscreen import ensure_offscreen
+
+        ensure_offscreen()
 
     def on_result(item_id: str, files) -> None:
         nonlocal rendered
@@ -125,7 +130,7 @@ def dry_run(sweep: Sweep, out: str | os.PathLike[str], workers: int | None = Non
         t1 = time.perf_counter()
         files = worker.render_item(sweep, sample)
         t2 = time.perf_counter()
-        per, setup = t2 - t1, (t1 - t0) - (t2 - t1)
+        per, setup = t2 - t1, max(0.0, (t1 - t0) - (t2 - t1))
         nbytes = sum(len(b) for b in files.values())
     n = len(todo)
     parallel = min(workers, max(n, 1))
