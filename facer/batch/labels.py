@@ -21,13 +21,17 @@ the top-left pixel. World units are the face's (centimetres for the built-in fac
 
 Head pose: the head joint's rotation from its bind pose (the identity for faces without a
 skeleton), in camera axes: ``R_head = R @ R_joint``, ``t_head = R @ pivot + t``; and as angles
-``yaw, pitch, roll`` (degrees, intrinsic Y-X-Z of the head in the camera's view with y up and z
-toward the camera): +yaw turns the face toward the subject's left, +pitch nods it down,
-+roll tilts it toward the subject's right, all relative to a head facing the camera.
+``yaw, pitch, roll`` (degrees; the head's rotation in the camera's view axes, x right, y up,
+z toward the camera, is ``Rx(pitch) Ry(yaw) Rz(roll)``, so an orbiting camera's azimuth and
+elevation come back exactly as -yaw and pitch; at yaw +-90 pitch and roll are one turn and
+roll is given as 0): +yaw turns the face toward the subject's left,
++pitch nods it down, +roll tilts it toward the subject's right, all relative to a head facing
+the camera.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -150,7 +154,9 @@ def head_pose(face, resolved: np.ndarray, R: np.ndarray, t: np.ndarray,
         Rh = R @ rel[k]
         th = R @ pivot[k] + t
         q = CV_FROM_VTK @ Rh   # the head in the view's y-up, z-toward-camera axes
-        yaw, pitch, roll = Rotation.from_matrix(q).as_euler("YXZ", degrees=True)
+        with warnings.catch_warnings():  # yaw +-90: pitch and roll are one turn, roll is 0
+            warnings.simplefilter("ignore", UserWarning)
+            pitch, yaw, roll = Rotation.from_matrix(q).as_euler("XYZ", degrees=True)
         out.append({"yaw": float(yaw), "pitch": float(pitch), "roll": float(roll),
                     "R": Rh.tolist(), "t": th.tolist()})
     return out
