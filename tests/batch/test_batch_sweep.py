@@ -1,0 +1,126 @@
+"""Sweep files: located errors, axes and seeded samples, clips."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from batch_helpers import write_sweep
+
+
+def _load(tmp_path, text):
+    from facer.batch.sweep import load_sweep
+
+    return load_sweep(write_sweep(tmp_path, text))
+
+
+def _error(tmp_path, text):
+    from facer.errors import FacerError
+
+    with pytest.raises(FacerError) as info:
+        _load(tmp_path, text)
+    return str(info.value)
+
+
+@pytest.mark.parametrize("text, where, words", [
+    ('name = "x"\nkind = "movie"\n', ":2:8:", "kind: expected one of still, clip"),
+    ('name = "x"\nsize = [512]\n', ":2:8:", "size: expected [width, height]"),
+    ('name = "x"\nsizes = [1, 2]\n', ":2:1:", "'sizes'"),
+    ('name = "x"\n[axes]\nexpression = ["preset:hapiness"]\n', ":3:15:", "happiness"),
+    ('name = "x"\n[axes]\nexpression = ["aus:1C+2Z"]\n', ":3:", "FACS code"),
+    ('name = "x"\n[axes]\nexpression = ["neutral", "clip:smile.toml"]\n', ":3:26:",
+     'clip expressions need kind = "clip"'),
+    ('name = "x"\n[axes]\nidentity = ["builtin", "random:1"]\n', ":3:24:",
+     "no generated identities"),
+    ('name = "x"\n[axes]\nidentity = ["elder_f"]\n', ":3:13:", "expected builtin or a face file"),
+    ('name = "x"\n[axes]\ncamera = ["front", "sideways"]\n', ":3:20:", "three-quarter"),
+    ('name = "x"\n[axes]\ncamera = ["front", "front"]\n', ":3:10:", "listed twice"),
+    ('name = "x"\n[sample]\ncount = 10\n', ":2:1:", "seed"),
+    ('name = "x"\n[sample]\ncount = 10\nseed = 1\naus = { AU12 = [0, 2] }\n', ":5:16:",
+     "sample.aus.AU12: expected 0 <= low <= high <= 1"),
+    ('name = "x"\n[sample]\ncount = 10\nseed = 1\naus = { AU99 = [0, 1] }\n', ":5:9:",
+     "AU"),
+    ('name = "x"\n[sample]\ncount = 1\nseed = 1\nplane = "circle"\n', ":5:9:", "disc"),
+    ('name = "x"\n[sample]\ncount = 1\nseed = 1\nidentity = "random"\n', ":5:12:",
+     "no generated identities"),
+    ('kind = "still"\n', ":1:1:", "name"),
+    ('name = "x"\nsize = [500, 500]\nkind = "clip"\n', ":2:8:", "multiples of 16"),
+])
+def test_errors_are_located(tmp_path, text, where, words):
+    said = _error(tmp_path, text)
+    assert "sweep.toml" + where in said, said
+    assert words in said, said
+
+
+def test_aus_code_error_points_into_the_string(tmp_path):
+    said = _error(tmp_path, 'name = "x"\n[axes]\nexpression = ["aus:1C+2Z"]\n')
+    # the code starts at column 20 of line 3 ('"aus:' is 15..19); the bad letter Z is its 5th
+    assert re.search(r"sweep\.toml:3:24: unknown intensity letter 'Z'", said), said
+
+
+def test_axes_product_order_and_ids(tmp_path):
+    from facer.batch.items import expand
+
+    s = _load(tmp_path, 'name = "x"\n[axes]\nexpression = ["neutral", "aus:12C"]\n'
+                        'camera = ["front", "profile", "20,10"]\n')
+    items = expand(s)
+    assert [it.id for it in items] == [f"{i:06d}" for i in range(6)]
+    assert [(it.expression, it.camera) for it in items[:4]] == [
+        ("neutral", "front"), ("neutral", "profile"), ("neutral", "20,10"), ("aus:12C", "front")]
+    assert {it.identity for it in items} == {"builtin"}
+
+
+def test_samples_are_seeded_ranged_and_stable(tmp_path):
+    from facer.batch.items import expand
+    from facer.batch.sweep import parse_point
+    from facer.facs import parse_code
+    from facer.render.scene import parse_camera
+
+    text = ('name = "x"\n[axes]\ncamera = ["front"]\n[sample]\ncount = {n}\nseed = 7\n'
+            'aus = {{ AU1 = [0, 1], AU12 = [0.5, 0.5] }}\n'
+            'camera = {{ azimuth = [-40, 40], elevation = [-10, 15] }}\n')
+    small = expand(_load(tmp_path, text.format(n=5)))
+    big = expand(_load(tmp_path, text.format(n=50)))
+    assert big[:5] == small                      # a larger count keeps the smaller's items
+    again = expand(_load(tmp_path, text.format(n=50)))
+    assert again == big
+    for it in big:
+        aus = parse_code(it.expression[4:])
+        assert 0 <= aus["AU1"] <= 1 and aus["AU12"] == 0.5
+        az, el = parse_camera(it.camera)
+        assert -40 <= az <= 40 and -10 <= el <= 15
+    assert len({it.expression for it in big}) == 50
+    other = expand(_load(tmp_path, text.format(n=5).replace("seed = 7", "seed = 8")))
+    assert other != small
+    disc = expand(_load(tmp_path, 'name = "x"\n[sample]\ncount = 200\nseed = 3\n'
+                                  'plane = "disc"\n'))
+    pts = [parse_point(it.expression[3:]) for it in disc]
+    assert all(v * v + a * a <= 1.0 + 1e-6 for v, a in pts)
+    assert min(v for v, _ in pts) < -0.8 and max(a for _, a in pts) > 0.8
+
+
+@pytest.mark.render
+def test_a_clip_sweep_gives_a_video_per_item_and_per_frame_labels(tmp_path):
+    from facer.batch.run import run_batch
+
+    s = _load(tmp_path, 'name = "c"\nkind = "clip"\nsize = [64, 64]\nfps = 10\n'
+                        'duration = 0.3\nresolution = 2000\n'
+                        '[axes]\nexpression = ["aus:12E"]\ncamera = ["front"]\n')
+    out = tmp_path / "ds"
+    run_batch(s, out, engine="local", workers=1)
+    video = out / "clips" / "000000.mp4"
+    assert video.stat().st_size > 1000
+    import imageio.v3 as iio
+
+    frames = iio.imread(video)
+    assert frames.shape == (3, 64, 64, 3)
+    label = json.loads((out / "labels.jsonl").read_text())
+    assert label["video"] == "clips/000000.mp4" and label["frame_count"] == 3
+    masks = sorted((out / "masks" / "000000").glob("*.png"))
+    assert [p.name for p in masks] == ["0000.png", "0001.png", "0002.png"]
+    ramp = [f["aus"]["AU12"] for f in label["frames"]]
+    assert ramp[0] == 0.0 and ramp[0] < ramp[1] < ramp[2]   # neutral builds up to the pose
+    assert [f["t"] for f in label["frames"]] == [0.0, 0.1, 0.2]
+    assert set(label["frames"][0]["landmarks_2d"]) >= {"nose_tip", "eye_L", "chin"}
