@@ -21,7 +21,9 @@ the paths the sweep gives.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 from collections.abc import Callable
 
 from facer.batch.items import Item
@@ -43,6 +45,29 @@ def chunked(items: list[Item], size: int) -> list[list[Item]]:
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
+@contextlib.contextmanager
+def worker_environment(workers: int):
+    """The environment worker processes start with: each gets its share of the cores for
+    Mesa's rasteriser threads (``LP_NUM_THREADS``) and one BLAS thread, so N workers do not
+    run N x cores threads (values already set are kept). The pixels do not depend on it
+    (llvmpipe's tiles are independent; the tests compare a pool's output with one process')."""
+    from facer.batch.run import default_workers
+
+    share = str(max(1, default_workers() // max(1, workers)))
+    wanted = {"LP_NUM_THREADS": share, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "MKL_NUM_THREADS": "1"}
+    saved = {k: os.environ.get(k) for k in wanted}
+    os.environ.update({k: v for k, v in wanted.items() if k not in os.environ})
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, gather: bool,
               on_result: Callable) -> None:
     import multiprocessing
@@ -56,7 +81,8 @@ def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, ga
                 on_result(item_id, files)
         return
     ctx = multiprocessing.get_context("spawn")
-    pool = ctx.Pool(processes=workers, initializer=worker_init)
+    with worker_environment(workers):
+        pool = ctx.Pool(processes=workers, initializer=worker_init)
     try:
         pending = [pool.apply_async(render_chunk, (sweep, chunk, target)) for chunk in chunks]
         for job in pending:  # in submission order; the pool runs ahead of the client
@@ -77,7 +103,6 @@ def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
     except ImportError:
         raise FacerError("the dask engine needs dask.distributed, which is not installed: "
                          "pip install 'facer[dask]'") from None
-    import contextlib
     import logging
 
     from facer.batch.worker import render_chunk
@@ -91,9 +116,10 @@ def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
                 raise FacerError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
                                  f"({err})") from None
         else:
-            cluster = stack.enter_context(LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0))
+            with worker_environment(workers):
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0))
             client = stack.enter_context(Client(cluster))
         futures = [client.submit(render_chunk, sweep, chunk, target, pure=False)
                    for chunk in chunks]

@@ -14,6 +14,7 @@ Schema (every key but ``name`` optional)::
     resolution = "auto"       # built-in face: skin vertices, or "auto" (matched to the size)
     method = "polar"          # how "at:" points blend presets (polar | barycentric | ...)
     masks = true              # write masks/<id>.png
+    png_compression = 1       # zlib level of the pictures, 0..9 (1: 3x faster than 6, +25 %)
     [axes]                    # every combination of the lists (expression, identity, camera)
     expression = ["preset:happiness", "aus:1C+2C+5B+26", "at:0.7,0.3", "clip:clips/smile.toml"]
     identity = ["builtin", "faces/head.glb"]
@@ -60,7 +61,7 @@ IDENTITY_FORMS = ("builtin", "a face file (.glb, .gltf, .skin, a neutral .obj or
                   "folder)")
 PLANE_SHAPES = ("disc", "square")
 _TOP = ("name", "kind", "size", "fps", "duration", "aa", "resolution", "method", "masks",
-        "axes", "sample")
+        "png_compression", "axes", "sample")
 _AXES = ("expression", "identity", "camera")
 _SAMPLE = ("count", "seed", "aus", "plane", "identity", "camera")
 
@@ -96,6 +97,7 @@ class Sweep:
     resolution: int | None           # None: matched to the size
     method: str | None
     masks: bool
+    png_compression: int
     axes: dict[str, tuple[str, ...]]
     sample: Sample | None
     base: Path                       # the folder paths are relative to
@@ -170,6 +172,10 @@ def parse_sweep(data: dict, pos: TomlPositions, base: Path, raw: bytes) -> Sweep
     masks = data.get("masks", True)
     if not isinstance(masks, bool):
         raise pos.error(f"masks: expected true or false, got {masks!r}", ("masks",), True)
+    png = data.get("png_compression", 1)
+    if isinstance(png, bool) or not isinstance(png, int) or not 0 <= png <= 9:
+        raise pos.error(f"png_compression: expected a zlib level 0..9, got {png!r}",
+                        ("png_compression",), True)
 
     refs: list[Path] = []
     axes_data = data.get("axes", {})
@@ -206,7 +212,8 @@ def parse_sweep(data: dict, pos: TomlPositions, base: Path, raw: bytes) -> Sweep
                 h.update(f.name.encode())
                 h.update(f.read_bytes())
     return Sweep(name=name, kind=kind, size=(size[0], size[1]), fps=fps, duration=duration,
-                 aa=aa, resolution=resolution, method=method, masks=masks, axes=axes,
+                 aa=aa, resolution=resolution, method=method, masks=masks, png_compression=png,
+                 axes=axes,
                  sample=sample, base=base, path=pos.path, sha256=h.hexdigest(), data=data)
 
 

@@ -226,12 +226,13 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
     files: dict[str, bytes] = {}
     res = face_resolution(sweep) if item.identity == "builtin" else None
     render = {"size": list(size), "aa": sweep.aa, "face_resolution": res,
-              "vertices": ident["vertices"], "triangles": ident["triangles"]}
+              "vertices": ident["vertices"], "triangles": ident["triangles"],
+              "png_compression": sweep.png_compression}
     if sweep.kind == "still":
         resolved = face.pose_values(values)
         frame = face.evaluate(values)
         image = scene.render(frame)
-        files[f"images/{item.id}.png"] = _png(image)
+        files[f"images/{item.id}.png"] = _png(image, sweep.png_compression)
         ids, depth = masks.render(frame)
         if sweep.masks:
             files[f"masks/{item.id}.png"] = mask_png(ids)
@@ -296,11 +297,11 @@ def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader, R, 
     return out
 
 
-def _png(image: np.ndarray) -> bytes:
+def _png(image: np.ndarray, level: int) -> bytes:
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image)).save(buf, format="PNG", compress_level=6)
+    Image.fromarray(np.ascontiguousarray(image)).save(buf, format="PNG", compress_level=level)
     return buf.getvalue()
 
 
