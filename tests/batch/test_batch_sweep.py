@@ -124,3 +124,35 @@ def test_a_clip_sweep_gives_a_video_per_item_and_per_frame_labels(tmp_path):
     assert ramp[0] == 0.0 and ramp[0] < ramp[1] < ramp[2]   # neutral builds up to the pose
     assert [f["t"] for f in label["frames"]] == [0.0, 0.1, 0.2]
     assert set(label["frames"][0]["landmarks_2d"]) >= {"nose_tip", "eye_L", "chin"}
+
+
+def test_command_help_and_one_line_errors(tmp_path, capsys):
+    from facer.cli import build_parser, main
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    text = sub.choices["batch"].format_help()
+    assert text.startswith("usage: facer batch") and "--scheduler" in text and "--gather" in text
+    bad = write_sweep(tmp_path, 'name = "x"\n[axes]\ncamera = ["front", "sideways"]\n')
+    out = tmp_path / "ds"
+    assert main(["batch", str(bad), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("facer batch: error:") and ":3:20:" in err[0]
+    assert not out.exists()
+    good = write_sweep(tmp_path, 'name = "x"\n', "good.toml")
+    assert main(["batch", str(good), "-o", str(out), "--workers", "0"]) == 2
+    assert "--workers: expected a whole number >= 1" in capsys.readouterr().err
+    assert main(["batch", str(good), "-o", str(out), "--scheduler", "tcp://x:1"]) == 2
+    assert "--scheduler is for --engine dask" in capsys.readouterr().err
+
+
+def test_labels_and_sweeps_import_no_rendering_stack():
+    import subprocess
+    import sys
+
+    code = ("import sys, facer.batch.sweep, facer.batch.items, facer.batch.labels\n"
+            "print(','.join(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('pyvista', 'vtk', 'vtkmodules', 'colour', 'dask', 'distributed'))))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == ""
