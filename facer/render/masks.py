@@ -5,9 +5,11 @@
     png = mask_png(ids)                       # a paletted PNG: pixel value = part id
 
 The mask is drawn by its own offscreen renderer of the scene's size (no anti-aliasing, no
-lighting, no blending): one actor holding every opaque triangle, each coloured by its part's
-id through :data:`PALETTE`, under the scene's own ``vtkCamera``. Colours are decoded back to
-ids exactly (each pixel is a palette colour; decoding takes the nearest one). Parts drawn with
+lighting, no blending) under the scene's own ``vtkCamera``: every opaque triangle carries its
+part's id as its red channel (uint8 colours pass through unchanged), so the pixels are the ids;
+a pixel with green or blue would be a blended one, and is an error. Like the scene, closed
+parts are drawn with back faces culled away from their open edges. The PNG written
+(:func:`mask_png`) gives each id its colour of :data:`PALETTE`. Parts drawn with
 opacity below 0.5 (a cornea) are left out: what shows through them is what the mask names.
 
 Part ids. The documented parts have fixed ids (:data:`PART_IDS`): 0 background, 1 skin,
@@ -107,7 +109,8 @@ class PartMasks:
                                                  vtkRenderWindow)
 
         from facer.render import shading
-        from facer.render.scene import _id_array_type
+        from facer.render.scene import (OPEN_EDGE_RINGS, _against_normals, _cullable,
+                                        _id_array_type, _near_open_edges)
 
         mesh = scene.mesh
         self.size = scene.size
@@ -123,36 +126,72 @@ class PartMasks:
             tri_id[index] = self.ids[name]
             if shading.material_for(name, materials.get(name)).opacity < opaque_below:
                 keep[index] = False
-        tris = np.asarray(mesh.triangles, np.int64)[keep]
-        colours = PALETTE[tri_id[keep]]
+        all_tris = np.array(mesh.triangles, dtype=np.int64)  # a copy: rewound below
+        points = np.asarray(mesh.points, np.float32)
+        normals = np.asarray(mesh.normals, np.float32)
+        # like the scene: closed, consistently wound parts are drawn with back faces culled
+        # away from their open edges (half the rasteriser's work on a head seen from outside)
+        groups: dict[bool, list[np.ndarray]] = {True: [], False: []}
+        for pid in np.unique(tri_id[keep]):
+            index = np.flatnonzero(keep & (tri_id == pid))
+            tris = all_tris[index]
+            flip = _against_normals(tris, points, normals)
+            tris = tris.copy()
+            tris[flip] = tris[flip][:, [0, 2, 1]]
+            if _cullable(tris, points, normals):
+                near = _near_open_edges(tris, OPEN_EDGE_RINGS)
+                groups[True].append(index[~near])
+                groups[False].append(index[near])
+                all_tris[index] = tris
+            else:
+                groups[False].append(index)
+                all_tris[index] = tris
 
-        poly = vtkPolyData()
-        pts = numpy_to_vtk(np.asarray(mesh.points, np.float32), deep=True)
-        self._points = vtk_to_numpy(pts).reshape(-1, 3)
-        self._pts_arr = pts
+        poly_points = numpy_to_vtk(points, deep=True)
+        self._points = vtk_to_numpy(poly_points).reshape(-1, 3)
+        self._pts_arr = poly_points
         vpts = vtkPoints()
-        vpts.SetData(pts)
-        poly.SetPoints(vpts)
-        cells = vtkCellArray()
-        cells.SetData(3, numpy_to_vtk(tris.ravel(), deep=True, array_type=_id_array_type()))
-        poly.SetPolys(cells)
-        col = numpy_to_vtk(np.ascontiguousarray(colours), deep=True)
-        col.SetName("part")
-        poly.GetCellData().SetScalars(col)
-        mapper = vtkPolyDataMapper()
-        mapper.SetInputData(poly)
-        mapper.ScalarVisibilityOn()
-        mapper.SetColorModeToDirectScalars()
-        mapper.SetScalarModeToUseCellData()
-        actor = vtkActor()
-        actor.SetMapper(mapper)
-        actor.GetProperty().LightingOff()
+        vpts.SetData(poly_points)
+        actors = []
+        for cull, parts in groups.items():
+            index = np.concatenate(parts) if parts else np.zeros(0, np.int64)
+            if not len(index):
+                continue
+            poly = vtkPolyData()
+            poly.SetPoints(vpts)
+            cells = vtkCellArray()
+            cells.SetData(3, numpy_to_vtk(all_tris[index].ravel(), deep=True,
+                                          array_type=_id_array_type()))
+            poly.SetPolys(cells)
+            # the id itself is the red channel (uint8 through the pipeline unchanged)
+            rgb = np.zeros((len(index), 3), np.uint8)
+            rgb[:, 0] = tri_id[index]
+            col = numpy_to_vtk(rgb, deep=True)
+            col.SetName("part")
+            poly.GetCellData().SetScalars(col)
+            mapper = vtkPolyDataMapper()
+            mapper.SetInputData(poly)
+            mapper.ScalarVisibilityOn()
+            mapper.SetColorModeToDirectScalars()
+            mapper.SetScalarModeToUseCellData()
+            # points near the origin need no per-frame shift and scale of the VBO (the scene's
+            # rule): VTK would recompute their range on every upload
+            extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+            if not len(points) or float(np.abs(points).max()) <= 16.0 * extent:
+                mapper.SetVBOShiftScaleMethod(vtkPolyDataMapper.DISABLE_SHIFT_SCALE)
+            actor = vtkActor()
+            actor.SetMapper(mapper)
+            actor.GetProperty().LightingOff()
+            if cull:
+                actor.GetProperty().BackfaceCullingOn()
+            actors.append(actor)
         self._ren = ren = vtkRenderer()
-        ren.SetBackground(*(PALETTE[0] / 255.0))
+        ren.SetBackground(0.0, 0.0, 0.0)  # id 0
         ren.AutomaticLightCreationOff()
         ren.GetCullers().RemoveAllItems()
         ren.SetActiveCamera(scene.vtk_camera)
-        ren.AddActor(actor)
+        for actor in actors:
+            ren.AddActor(actor)
         self._camera = scene.vtk_camera
         self._win = win = vtkRenderWindow()
         win.SetOffScreenRendering(1)
@@ -162,10 +201,6 @@ class PartMasks:
         win.AddRenderer(ren)
         self._pixels = vtkUnsignedCharArray()
         self._depth = vtkFloatArray()
-        # colour -> id: a lookup over the 24-bit colour of each palette entry
-        key = PALETTE.astype(np.int64) @ np.array([65536, 256, 1])
-        self._key_order = np.argsort(key)
-        self._key_sorted = key[self._key_order]
 
     def render(self, frame=None, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Frame ``i``'s part ids ``(H, W) uint8`` and window depth ``(H, W) float32``
@@ -185,16 +220,13 @@ class PartMasks:
         W, H = self.size
         if not self._win.GetPixelData(0, 0, W - 1, H - 1, 0, self._pixels, 0):
             raise RenderError("reading the mask back from the render window failed")
-        rgb = vtk_to_numpy(self._pixels).reshape(H, W, 3)[::-1].astype(np.int64)
+        rgb = vtk_to_numpy(self._pixels).reshape(H, W, 3)[::-1]
         self._win.GetZbufferData(0, 0, W - 1, H - 1, self._depth)
         depth = vtk_to_numpy(self._depth).reshape(H, W)[::-1].astype(np.float32)
-        key = rgb @ np.array([65536, 256, 1])
-        pos = np.clip(np.searchsorted(self._key_sorted, key), 0, 255)
-        exact = self._key_sorted[pos] == key
-        if not exact.all():
-            raise RenderError(f"mask: {int((~exact).sum())} pixels are not palette colours "
-                              "(the renderer blended or dithered them)")
-        ids = self._key_order[pos].astype(np.uint8)
+        if rgb[..., 1:].any():
+            raise RenderError(f"mask: {int(rgb[..., 1:].any(axis=2).sum())} pixels are not "
+                              "part ids (the renderer blended or dithered them)")
+        ids = rgb[..., 0].copy()
         return ids, depth
 
     def visible(self, points: np.ndarray, depth: np.ndarray, tol: float = 0.25) -> np.ndarray:
