@@ -85,8 +85,9 @@ def bare_render_ms(sweep, items, repeats: int = 1) -> tuple[float, float]:
     return 1000 * float(np.median(bare)), 1000 * float(np.median(full))
 
 
-def resolution_check(size: int) -> None:
-    """The built-in face at the resolution matched to ``size`` against the default one."""
+def resolution_check(size: int, repeats: int = 9) -> None:
+    """The built-in face at the resolution matched to ``size`` against the default one:
+    build time, frame time (the two scenes' renders interleaved) and picture difference."""
     import numpy as np
 
     from facer.batch.worker import auto_resolution
@@ -95,36 +96,43 @@ def resolution_check(size: int) -> None:
     from facer.render.scene import Scene
 
     res = auto_resolution((size, size))
-    rows = []
+    faces, builds = [], []
     for r in (res, DEFAULT_RESOLUTION):
         t0 = time.perf_counter()
-        face = build_face(r)  # not the cached copy: the build is timed
-        build = time.perf_counter() - t0
-        values = face.au_map.to_values({"AU6": 0.6, "AU12": 0.8, "AU25": 0.5}, face.dofs)
-        with Scene(face, camera="three-quarter", size=(size, size), aa="ssaa") as scene:
-            frame = face.evaluate(values)
-            scene.render(frame)
-            times = []
-            for _ in range(7):
-                t0 = time.perf_counter()
-                frame = face.evaluate(values)
-                image = scene.render(frame)
-                times.append(time.perf_counter() - t0)
-        rows.append((r, len(face.mesh.triangles), build, 1000 * float(np.median(times)), image))
-    (r0, m0, b0, t0_, im0), (r1, m1, b1, t1_, im1) = rows
-    diff = np.abs(im0.astype(int) - im1.astype(int))
-    print(f"face resolution at {size}x{size}: {r0} skin vertices ({m0} triangles) vs the "
-          f"default {r1} ({m1}): build {b0:.1f} s vs {b1:.1f} s, frame {t0_:.0f} ms vs "
-          f"{t1_:.0f} ms ({t1_ / t0_:.2f}x); picture difference mean {diff.mean():.2f}, "
-          f"99th percentile {np.percentile(diff.max(axis=2), 99):.0f}, max "
-          f"{diff.max()} levels of 255")
+        faces.append(build_face(r))  # not the cached copy: the build is timed
+        builds.append(time.perf_counter() - t0)
+    scenes = [Scene(f, camera="three-quarter", size=(size, size), aa="ssaa") for f in faces]
+    values = [f.au_map.to_values({"AU6": 0.6, "AU12": 0.8, "AU25": 0.5}, f.dofs) for f in faces]
+    times: list[list[float]] = [[], []]
+    images = [None, None]
+    for _ in range(repeats):
+        for k in (0, 1):
+            t0 = time.perf_counter()
+            images[k] = scenes[k].render(faces[k].evaluate(values[k]))
+            times[k].append(time.perf_counter() - t0)
+    for sc in scenes:
+        sc.close()
+    t_low, t_def = (1000 * float(np.median(t)) for t in times)
+    diff = np.abs(images[0].astype(int) - images[1].astype(int))
+    m0, m1 = (len(f.mesh.triangles) for f in faces)
+    print(f"face resolution at {size}x{size} (ssaa): {res} skin vertices ({m0} triangles) vs "
+          f"the default {DEFAULT_RESOLUTION} ({m1}): build {builds[0]:.1f} s vs "
+          f"{builds[1]:.1f} s, frame {t_low:.0f} ms vs {t_def:.0f} ms "
+          f"({t_def / t_low:.2f}x faster); picture difference: mean {diff.mean():.2f}, "
+          f"99th percentile {np.percentile(diff.max(axis=2), 99):.0f}, max {diff.max()} "
+          f"levels of 255")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--items", type=int, default=48)
     ap.add_argument("--size", type=int, default=256)
+    ap.add_argument("--only-resolution", action="store_true",
+                    help="only the face-resolution comparison")
     args = ap.parse_args()
+    if args.only_resolution:
+        resolution_check(args.size)
+        return 0
     from facer.batch.items import expand
     from facer.batch.sweep import parse_text
 

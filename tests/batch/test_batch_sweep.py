@@ -156,3 +156,36 @@ def test_labels_and_sweeps_import_no_rendering_stack():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == ""
+
+
+@pytest.mark.render
+def test_a_face_file_is_an_identity(tmp_path):
+    """A face file on the identity axis: rendered with its own parts and landmarks, its
+    label names the file and its hash; a face without an AU map refuses AU expressions."""
+    import hashlib
+
+    from facer.batch.items import expand
+    from facer.batch.worker import render_item
+    from facer.errors import FacerError
+    from facer.io.gltf import write_glb
+    from facer.testrig import test_rig
+
+    import warnings
+
+    with warnings.catch_warnings():  # glTF has no place for the rig's channels: said, known
+        warnings.simplefilter("ignore")
+        write_glb(tmp_path / "rig.glb", test_rig(8))
+    s = _load(tmp_path, 'name = "f"\nsize = [48, 48]\naa = "none"\n'
+                        '[axes]\nidentity = ["rig.glb"]\nexpression = ["neutral", "aus:12C"]\n')
+    neutral, aus = expand(s)
+    files = render_item(s, neutral)
+    label = json.loads(files["labels/000000.json"])
+    digest = hashlib.sha256((tmp_path / "rig.glb").read_bytes()).hexdigest()
+    assert label["identity"]["file"] == "rig.glb" and label["identity"]["sha256"] == digest
+    assert label["render"]["face_resolution"] is None
+    from facer.render.masks import read_mask_png
+
+    ids = read_mask_png(files["masks/000000.png"])
+    assert ids.shape == (48, 48) and ids[24, 24] != 0 and ids[0, 0] == 0
+    with pytest.raises(FacerError, match="no AU map"):
+        render_item(s, aus)
