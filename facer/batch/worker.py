@@ -60,7 +60,8 @@ def face_resolution(sweep: Sweep) -> int:
 def clear_caches() -> None:
     """Close the kept scenes and forget kept faces (tests; a worker keeps them)."""
     for scene, masks in _SCENES.values():
-        masks.close()
+        if masks is not None:
+            masks.close()
         scene.close()
     for d in (_FACES, _SCENES, _PLANES, _READERS, _IDENT):
         d.clear()
@@ -104,7 +105,7 @@ def _scene(sweep: Sweep, identity: str, face, size):
         from facer.render.scene import Scene
 
         scene = Scene(face, camera="front", size=size, aa=sweep.aa)
-        masks = PartMasks(scene)
+        masks = PartMasks(scene) if sweep.masks else None
         hit = _SCENES[key] = (scene, masks)
     return hit
 
@@ -186,8 +187,10 @@ def _view(scene) -> tuple[np.ndarray, float]:
     return V, float(cam.GetViewAngle())
 
 
-def _frame_labels(face, scene, masks, frame, i, resolved_row, reader, requested, R, t,
+def _frame_labels(face, scene, frame, i, resolved_row, reader, requested, R, t,
                   depth) -> dict:
+    from facer.render.masks import visible
+
     names = list(face.landmarks)
     out: dict = {}
     if reader is not None:
@@ -197,7 +200,7 @@ def _frame_labels(face, scene, masks, frame, i, resolved_row, reader, requested,
     if names:
         P = frame.points[i][[face.landmarks[n] for n in names]]
         xy = scene.project(P)
-        vis = masks.visible(P, depth)
+        vis = visible(scene.vtk_camera, scene.size, P, depth)
         out["landmarks_2d"] = {n: [float(x), float(y), bool(v)]
                                for n, (x, y), v in zip(names, xy, vis)}
     return out
@@ -233,12 +236,13 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
         frame = face.evaluate(values)
         image = scene.render(frame)
         files[f"images/{item.id}.png"] = _png(image, sweep.png_compression)
-        ids, depth = masks.render(frame)
-        if sweep.masks:
+        if masks is not None:
+            ids, depth = masks.render(frame)
             files[f"masks/{item.id}.png"] = mask_png(ids)
+        else:  # no mask pass: what hides a landmark comes from the picture's own depth
+            depth = scene.depth()
         requested = None if reader is None else reader.requested(aus)
-        per = _frame_labels(face, scene, masks, frame, 0, resolved[0], reader, requested, R, t,
-                            depth)
+        per = _frame_labels(face, scene, frame, 0, resolved[0], reader, requested, R, t, depth)
         label.update(image=f"images/{item.id}.png",
                      mask=f"masks/{item.id}.png" if sweep.masks else None)
         label.update(identity=ident, **per, **extra, camera=cam, render=render)
@@ -283,12 +287,14 @@ def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader, R, 
         with VideoWriter(target, sweep.size, fps) as video:
             for i in range(len(frames)):
                 video.write(scene.render(frames, i), copy=False)
-                ids, depth = masks.render(frames, i)
-                if sweep.masks:
+                if masks is not None:
+                    ids, depth = masks.render(frames, i)
                     files[f"masks/{item.id}/{i:04d}.png"] = mask_png(ids)
+                else:
+                    depth = scene.depth()
                 req = None if requested is None else requested[i]
-                per = _frame_labels(face, scene, masks, frames, i, resolved[i], reader, req,
-                                    R, t, depth)
+                per = _frame_labels(face, scene, frames, i, resolved[i], reader, req, R, t,
+                                    depth)
                 per_frame.append({"frame": i, "t": float(times[i]), **per})
         video_bytes = target.read_bytes()
     out = {f"clips/{item.id}.mp4": video_bytes, **files}

@@ -31,7 +31,7 @@ import numpy as np
 
 from facer.errors import RenderError, ShapeError
 
-__all__ = ["PART_IDS", "PALETTE", "part_id", "part_ids", "PartMasks", "mask_png",
+__all__ = ["PART_IDS", "PALETTE", "part_id", "part_ids", "PartMasks", "visible", "mask_png",
            "read_mask_png"]
 
 #: Fixed ids of the documented part names ("mouth" is the mouth interior).
@@ -230,33 +230,8 @@ class PartMasks:
         return ids, depth
 
     def visible(self, points: np.ndarray, depth: np.ndarray, tol: float = 0.25) -> np.ndarray:
-        """``(N,) bool``: world ``points (N, 3)`` in the image and not hidden by a surface
-        nearer than ``tol`` (scene units, along the view) in the 3x3 pixels around them."""
-        W, H = self.size
-        cam = self._camera
-        m = cam.GetCompositeProjectionTransformMatrix(W / H, -1.0, 1.0)
-        M = np.array([[m.GetElement(r, c) for c in range(4)] for r in range(4)])
-        P = np.asarray(points, np.float64).reshape(-1, 3)
-        clip = np.c_[P, np.ones(len(P))] @ M.T
-        ndc = clip[:, :3] / clip[:, 3:4]
-        col = (ndc[:, 0] + 1.0) / 2.0 * W - 0.5
-        row = (1.0 - ndc[:, 1]) / 2.0 * H - 0.5
-        near, far = cam.GetClippingRange()
-
-        def eye_distance(z_window):
-            z_ndc = 2.0 * np.asarray(z_window, np.float64) - 1.0
-            return 2.0 * near * far / (far + near - z_ndc * (far - near))
-
-        own = eye_distance((ndc[:, 2] + 1.0) / 2.0)
-        c0, r0 = np.round(col).astype(np.int64), np.round(row).astype(np.int64)
-        inside = (c0 >= 0) & (c0 < W) & (r0 >= 0) & (r0 < H) & (np.abs(ndc[:, 2]) <= 1.0)
-        out = np.zeros(len(P), bool)
-        for k in np.flatnonzero(inside):
-            rs = slice(max(r0[k] - 1, 0), min(r0[k] + 2, H))
-            cs = slice(max(c0[k] - 1, 0), min(c0[k] + 2, W))
-            surface = eye_distance(depth[rs, cs])
-            out[k] = bool((surface >= own[k] - tol).any())
-        return out
+        """:func:`visible` under this renderer's camera and size."""
+        return visible(self._camera, self.size, points, depth, tol)
 
     def close(self) -> None:
         if self._win is not None:
@@ -268,6 +243,41 @@ class PartMasks:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def visible(camera, size, points: np.ndarray, depth: np.ndarray,
+            tol: float = 0.25) -> np.ndarray:
+    """``(N,) bool``: world ``points (N, 3)`` inside the image of ``size`` (W, H) seen by the
+    ``vtkCamera`` ``camera`` and not hidden by a surface nearer than ``tol`` (scene units,
+    along the view) in the 3x3 depth samples around them. ``depth`` is window depth with row
+    0 at the top, at the image's size or a multiple of it (a supersampled scene's)."""
+    W, H = size
+    s = depth.shape[0] / H
+    m = camera.GetCompositeProjectionTransformMatrix(W / H, -1.0, 1.0)
+    M = np.array([[m.GetElement(r, c) for c in range(4)] for r in range(4)])
+    P = np.asarray(points, np.float64).reshape(-1, 3)
+    clip = np.c_[P, np.ones(len(P))] @ M.T
+    ndc = clip[:, :3] / clip[:, 3:4]
+    near, far = camera.GetClippingRange()
+
+    def eye_distance(z_window):
+        z_ndc = 2.0 * np.asarray(z_window, np.float64) - 1.0
+        return 2.0 * near * far / (far + near - z_ndc * (far - near))
+
+    own = eye_distance((ndc[:, 2] + 1.0) / 2.0)
+    h, w = depth.shape
+    col = (ndc[:, 0] + 1.0) / 2.0 * W      # in pixels of the image, 0 at its left edge
+    row = (1.0 - ndc[:, 1]) / 2.0 * H
+    inside = (col >= 0) & (col < W) & (row >= 0) & (row < H) & (np.abs(ndc[:, 2]) <= 1.0)
+    c0 = np.floor(col * s).astype(np.int64)
+    r0 = np.floor(row * s).astype(np.int64)
+    reach = max(1, int(round(s)))
+    out = np.zeros(len(P), bool)
+    for k in np.flatnonzero(inside):
+        rs = slice(max(r0[k] - reach, 0), min(r0[k] + reach + 1, h))
+        cs = slice(max(c0[k] - reach, 0), min(c0[k] + reach + 1, w))
+        out[k] = bool((eye_distance(depth[rs, cs]) >= own[k] - tol).any())
+    return out
 
 
 def mask_png(ids: np.ndarray) -> bytes:

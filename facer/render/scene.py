@@ -738,6 +738,20 @@ class Scene:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def depth(self) -> np.ndarray:
+        """Window depth (0..1) of the last render, ``(H * s, W * s) float32`` with ``s`` = 2
+        under SSAA, else 1; row 0 at the top (what hides what, for labels)."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkCommonCore import vtkFloatArray
+
+        if self._win is None:
+            raise RenderError("this scene was closed")
+        W, H = self.size
+        w, h = W * self._ss, H * self._ss
+        buf = vtkFloatArray()
+        self._win.GetZbufferData(0, 0, w - 1, h - 1, buf)
+        return vtk_to_numpy(buf).reshape(h, w)[::-1].copy()
+
     @property
     def vtk_camera(self):
         """The scene's ``vtkCamera`` (aim it with :meth:`set_camera`); another renderer that

@@ -123,8 +123,11 @@ aus = { AU12 = [0, 1] }
 """)
     out = tmp_path / "ds"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    # Python turns SIGINT into KeyboardInterrupt only if it was not ignored at start-up (a
+    # test run from a background job inherits SIGINT ignored): restore the default
     proc = subprocess.Popen([sys.executable, "-m", "facer", "batch", str(sweep), "-o", str(out),
-                             "--workers", "1", "-q"], env=env, stderr=subprocess.PIPE)
+                             "--workers", "1", "-q"], env=env, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(list((out / "labels").glob("*.json"))) < 3:
         time.sleep(0.1)

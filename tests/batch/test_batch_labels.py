@@ -181,3 +181,27 @@ def test_part_ids_fixed_and_deterministic():
     assert len(set(ids.values())) == len(ids)
     assert len({tuple(c) for c in PALETTE}) == 256
     assert set(PART_IDS.values()) == set(range(15))
+
+
+def test_without_masks_visibility_comes_from_the_picture_depth(rendered, tmp_path):
+    """masks = false skips the mask pass; the supersampled picture's depth tells the same
+    hidden and visible landmarks."""
+    from facer.batch.items import expand
+    from facer.batch.sweep import load_sweep
+    from facer.batch.worker import render_item
+
+    sweep, items, out = rendered
+    text = SWEEP.replace('aa = "none"', 'aa = "ssaa"\nmasks = false')
+    plain = load_sweep(write_sweep(tmp_path, text))
+    for camera in ("90,0", "front"):
+        it = next(i for i in expand(plain) if i.expression == "neutral" and i.camera == camera)
+        files = render_item(plain, it)
+        assert not [k for k in files if k.startswith("masks/")]
+        label = json.loads(files[f"labels/{it.id}.json"])
+        assert label["mask"] is None
+        lm = label["landmarks_2d"]
+        ref = out[it.id][1]["landmarks_2d"]
+        same = sum(lm[n][2] == ref[n][2] for n in lm)
+        assert same >= len(lm) - 2, camera       # silhouette points may differ
+        for name in ("eye_L", "eye_R", "nose_tip", "lip_corner_R"):
+            assert lm[name][2] == ref[name][2], (camera, name)
