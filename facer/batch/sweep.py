@@ -51,8 +51,8 @@ from typing import Any
 from facer.errors import FacerError, FormatError
 from facer.tomlpos import TomlPositions, loads, read_toml
 
-__all__ = ["Sweep", "Sample", "load_sweep", "parse_sweep", "KINDS", "EXPRESSION_FORMS",
-           "IDENTITY_FORMS"]
+__all__ = ["Sweep", "Sample", "load_sweep", "parse_text", "parse_sweep", "KINDS",
+           "EXPRESSION_FORMS", "IDENTITY_FORMS"]
 
 KINDS = ("still", "clip")
 EXPRESSION_FORMS = ("neutral", "preset:NAME[:VARIANT]", "aus:CODE", "at:VALENCE,AROUSAL",
@@ -264,9 +264,9 @@ def _check_spec(axis: str, spec: Any, where: tuple, pos: TomlPositions, base: Pa
             parse_camera(spec)
             ref = None
     except FormatError as err:
-        if err.path is not None:
+        if err.path is not None and err.path == pos.path:  # located in the sweep already
             raise
-        raise pos.error(f"{axis} {spec!r}: {err.message}", where, True) from None
+        raise pos.error(f"{axis} {spec!r}: {err}", where, True) from None
     except FacerError as err:
         raise pos.error(f"{axis} {spec!r}: {err}", where, True) from None
     if ref is not None:

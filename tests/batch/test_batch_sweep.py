@@ -54,6 +54,12 @@ def test_errors_are_located(tmp_path, text, where, words):
     assert words in said, said
 
 
+def test_a_bad_face_file_is_reported_at_the_sweep(tmp_path):
+    (tmp_path / "notes.txt").write_text("not a face")
+    said = _error(tmp_path, 'name = "x"\n[axes]\nidentity = ["notes.txt"]\n')
+    assert "sweep.toml:3:13: identity 'notes.txt':" in said and "expected a face file" in said
+
+
 def test_aus_code_error_points_into_the_string(tmp_path):
     said = _error(tmp_path, 'name = "x"\n[axes]\nexpression = ["aus:1C+2Z"]\n')
     # the code starts at column 20 of line 3 ('"aus:' is 15..19); the bad letter Z is its 5th
