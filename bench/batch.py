@@ -139,8 +139,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="facer-bench-") as tmp:
         root = Path(tmp)
         sweep = parse_text(sweep_text(args.items, args.size), root, "bench.toml")
+        import os
+
         print(f"facer batch: {args.items} stills {args.size}x{args.size}, ssaa, sampled AUs "
-              f"and cameras, built-in face")
+              f"and cameras, built-in face; {os.cpu_count()} cores, load average "
+              f"{os.getloadavg()[0]:.1f} (other work on the machine lowers every figure)")
         rates = {}
         for engine, workers in (("local", 1), ("local", 2), ("dask", 2)):
             try:
