@@ -55,7 +55,7 @@ def expand(sweep: Sweep) -> list[Item]:
         combos = itertools.product(sweep.axes["expression"], sweep.axes["identity"],
                                    sweep.axes["camera"])
         return [Item(i, f"{i:0{w}d}", e, d, c) for i, (e, d, c) in enumerate(combos)]
-    return [_draw(sweep, i, w) for i in range(n)]
+    return _draws(sweep)
 
 
 def _fmt(x: float, digits: int) -> str:
@@ -63,30 +63,45 @@ def _fmt(x: float, digits: int) -> str:
     return "0" if s in ("-0", "") else s
 
 
-def _draw(sweep: Sweep, i: int, w: int) -> Item:
+def _draws(sweep: Sweep) -> list[Item]:
+    """The sample's items: ``D`` uniforms per item, row ``i`` of one ``(count, D)`` block
+    from ``default_rng(seed)`` (filled row by row, so a larger count keeps a smaller one's
+    rows), mapped to values field by field in a fixed order."""
     s = sweep.sample
-    rng = np.random.default_rng([s.seed, i])
+    n = s.count
+    w = id_width(n)
+    n_expr = len(s.aus) if s.aus is not None else 2 if s.plane is not None else 1
+    D = n_expr + 1 + 2                       # expression, identity, camera (2)
+    U = np.random.default_rng(s.seed).random((n, D))
     if s.aus is not None:
-        terms = [f"{key}:{_fmt(rng.uniform(lo, hi) if hi > lo else lo, 4)}"
-                 for key, (lo, hi) in s.aus.items()]
-        expression = "aus:" + "+".join(terms)
+        cols = []
+        for k, (lo, hi) in enumerate(s.aus.values()):
+            cols.append(lo + U[:, k] * (hi - lo))
+        keys = list(s.aus)
+        expressions = ["aus:" + "+".join(f"{key}:{_fmt(float(col[i]), 4)}"
+                                         for key, col in zip(keys, cols)) for i in range(n)]
     elif s.plane is not None:
         shape, (v0, v1), (a0, a1) = s.plane
         if shape == "disc":
-            r, t = math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
-            v, a = r * math.cos(t), r * math.sin(t)
+            r, t = np.sqrt(U[:, 0]), 2.0 * np.pi * U[:, 1]
+            v, a = r * np.cos(t), r * np.sin(t)
         else:
-            v, a = rng.uniform(v0, v1), rng.uniform(a0, a1)
-        expression = f"at:{_fmt(v, 4)},{_fmt(a, 4)}"
+            v, a = v0 + U[:, 0] * (v1 - v0), a0 + U[:, 1] * (a1 - a0)
+        expressions = [f"at:{_fmt(float(v[i]), 4)},{_fmt(float(a[i]), 4)}" for i in range(n)]
     else:
         options = sweep.axes["expression"]
-        expression = options[int(rng.integers(len(options)))]
+        pick = np.minimum((U[:, 0] * len(options)).astype(np.int64), len(options) - 1)
+        expressions = [options[k] for k in pick]
     ids = s.identity if s.identity is not None else sweep.axes["identity"]
-    identity = ids[int(rng.integers(len(ids)))]
+    pick = np.minimum((U[:, n_expr] * len(ids)).astype(np.int64), len(ids) - 1)
+    identities = [ids[k] for k in pick]
     if s.camera is not None:
         (z0, z1), (e0, e1) = s.camera
-        camera = f"{_fmt(rng.uniform(z0, z1), 2)},{_fmt(rng.uniform(e0, e1), 2)}"
+        az = z0 + U[:, n_expr + 1] * (z1 - z0)
+        el = e0 + U[:, n_expr + 2] * (e1 - e0)
+        cameras = [f"{_fmt(float(az[i]), 2)},{_fmt(float(el[i]), 2)}" for i in range(n)]
     else:
         options = sweep.axes["camera"]
-        camera = options[int(rng.integers(len(options)))]
-    return Item(i, f"{i:0{w}d}", expression, identity, camera)
+        pick = np.minimum((U[:, n_expr + 1] * len(options)).astype(np.int64), len(options) - 1)
+        cameras = [options[k] for k in pick]
+    return [Item(i, f"{i:0{w}d}", expressions[i], identities[i], cameras[i]) for i in range(n)]

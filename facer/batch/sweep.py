@@ -33,9 +33,9 @@ Expression specs are the strings the other commands take: ``neutral``,
 specs: a preset name or ``"AZIMUTH,ELEVATION"`` degrees. Paths are relative to the sweep file.
 
 With ``[sample]``, what the table samples is drawn per item; what it does not sample is drawn
-uniformly from the ``[axes]`` list of that field (a list of one fixes it). Item ``i`` draws
-from its own generator ``numpy.random.default_rng([seed, i])``, so a larger ``count`` keeps
-the items a smaller one made. Sampled values are rounded (intensities and plane points to 4
+uniformly from the ``[axes]`` list of that field (a list of one fixes it). Item ``i`` takes
+row ``i`` of uniforms drawn row by row from ``numpy.random.default_rng(seed)``, so a larger
+``count`` keeps the items a smaller one made. Sampled values are rounded (intensities and plane points to 4
 decimals, camera angles to 2) and written as spec strings, so every item is a plain spec.
 """
 
