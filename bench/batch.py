@@ -28,8 +28,9 @@ class Clock:
         self.times.extend([time.perf_counter()] * n)
 
 
-def sweep_text(items: int, size: int) -> str:
-    return (f'name = "bench"\nsize = [{size}, {size}]\n[sample]\ncount = {items}\nseed = 1\n'
+def sweep_text(items: int, size: int, masks: bool = True) -> str:
+    return (f'name = "bench"\nsize = [{size}, {size}]\nmasks = {str(masks).lower()}\n'
+            f'[sample]\ncount = {items}\nseed = 1\n'
             'aus = { AU1 = [0, 1], AU4 = [0, 1], AU12 = [0, 1], AU26 = [0, 1] }\n'
             'camera = { azimuth = [-40, 40], elevation = [-10, 15] }\n')
 
@@ -51,11 +52,13 @@ def run(sweep, engine: str, workers: int, root: Path) -> tuple[float, float]:
     return wall, steady
 
 
-def bare_render_ms(sweep, items, repeats: int = 1) -> tuple[float, float]:
+def bare_render_ms(sweep, items, repeats: int = 1,
+                   plain=None) -> tuple[float, float, float]:
     """(bare ms, batch item ms), in this process, interleaved: a bare render is what
     ``facer render`` does once the face and scene exist (evaluate, render, PNG at the sweep's
     compression); a batch item
-    is :func:`facer.batch.worker.render_item` (that plus mask, labels, JSON)."""
+    is :func:`facer.batch.worker.render_item` (that plus mask, labels, JSON); ``plain`` the
+    same sweep with ``masks = false`` (labels only)."""
     import io
 
     import numpy as np
@@ -67,7 +70,7 @@ def bare_render_ms(sweep, items, repeats: int = 1) -> tuple[float, float]:
 
     face, _ = worker._face(sweep, "builtin")
     scene, _ = worker._scene(sweep, "builtin", face, sweep.size)
-    bare, full = [], []
+    bare, full, labels_only = [], [], []
     for it in items:
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -80,9 +83,12 @@ def bare_render_ms(sweep, items, repeats: int = 1) -> tuple[float, float]:
             t1 = time.perf_counter()
             worker.render_item(sweep, it)
             t2 = time.perf_counter()
+            worker.render_item(plain, it)
+            t3 = time.perf_counter()
             bare.append(t1 - t0)
             full.append(t2 - t1)
-    return 1000 * float(np.median(bare)), 1000 * float(np.median(full))
+            labels_only.append(t3 - t2)
+    return tuple(1000 * float(np.median(x)) for x in (bare, full, labels_only))
 
 
 def resolution_check(size: int, repeats: int = 9) -> None:
@@ -162,9 +168,11 @@ def main() -> int:
                 wd, sd = rates[("dask", 2)]
                 print(f"  dask x2 / local x2: {wd / w2:.2f}x wall, {sd / s2:.2f}x steady")
         items = expand(sweep)[:8]
-        bare, full = bare_render_ms(sweep, items)
-        print(f"  per item in one process: bare render {bare:.0f} ms, batch item {full:.0f} ms "
-              f"(mask, labels, PNGs): {100 * (full / bare - 1):+.0f} %")
+        plain = parse_text(sweep_text(args.items, args.size, masks=False), root, "plain.toml")
+        bare, full, only = bare_render_ms(sweep, items, plain=plain)
+        print(f"  per item in one process: bare render {bare:.0f} ms (evaluate, render, PNG); "
+              f"batch item {full:.0f} ms with mask and labels ({100 * (full / bare - 1):+.0f} %), "
+              f"{only:.0f} ms with labels only, masks = false ({100 * (only / bare - 1):+.0f} %)")
         if ("local", 1) in rates:
             print(f"  per item on 1 local worker (steady): {1000 / rates[('local', 1)][1]:.0f} ms")
     resolution_check(args.size)
