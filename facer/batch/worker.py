@@ -12,6 +12,9 @@ never changes an item's bytes.
 Files of an item, in the order they are written (the label last: its presence marks the item
 done): ``images/<id>.png`` (stills) or ``clips/<id>.mp4``, ``masks/<id>.png`` (stills) or
 ``masks/<id>/<frame>.png`` (clips), ``labels/<id>.json`` (one line of ``labels.jsonl``).
+The mask pass (:class:`~facer.render.masks.PartMasks`) also gives the depth that tells which
+landmarks are hidden; with ``masks = false`` there is no mask pass and the picture's own depth
+(:meth:`~facer.render.scene.Scene.depth`) serves.
 
 Face resolution: the built-in face is built at :func:`auto_resolution` skin vertices for the
 image unless the sweep gives ``resolution``: about 0.08 per pixel of the image's shorter side
