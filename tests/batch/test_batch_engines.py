@@ -108,8 +108,8 @@ def test_interrupt_in_an_item_leaves_whole_files_and_resumes(tiny_sweep, referen
 
 
 def test_sigint_of_the_command_exits_cleanly(tmp_path):
-    """The real command, Ctrl-C while it renders: exit 130, only whole
-    files, every label line whole; a killed run's temporary files go on the next run."""
+    """The real command on a pool of two workers, Ctrl-C while it renders: exit 130, only
+    whole files, every label line whole; a killed run's temporary files go on the next run."""
     sweep = write_sweep(tmp_path, """\
 name = "many"
 size = [48, 48]
@@ -126,7 +126,7 @@ aus = { AU12 = [0, 1] }
     # Python turns SIGINT into KeyboardInterrupt only if it was not ignored at start-up (a
     # test run from a background job inherits SIGINT ignored): restore the default
     proc = subprocess.Popen([sys.executable, "-m", "facer", "batch", str(sweep), "-o", str(out),
-                             "--workers", "1", "-q"], env=env, stderr=subprocess.PIPE,
+                             "--workers", "2", "-q"], env=env, stderr=subprocess.PIPE,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(list((out / "labels").glob("*.json"))) < 3:
