@@ -19,7 +19,7 @@ $(PY):
 
 $(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,studio]'
+	$(PY) -m pip install -q -e '.[test,studio,dask]'
 	@touch $@
 
 install: $(STAMP)
