@@ -1,0 +1,33 @@
+"""glTF 2.0 in and out: meshes with parts and materials, morph targets, skeletons and skins,
+animations, and facer's rig in ``extras``.
+
+- :mod:`~facer.io.gltf.container`: the JSON guard, the schema, GLB chunks, buffers, accessors;
+- :mod:`~facer.io.gltf.read`: :func:`read_gltf` (a :class:`GltfFace`), :func:`load_gltf`
+  (a :class:`~facer.character.Character`);
+- :mod:`~facer.io.gltf.animation`: :class:`WeightsAnimation` (a file's animation as facer
+  channels), clip sampling, curves as glTF samplers;
+- :mod:`~facer.io.gltf.write`: :func:`write_glb`, the one writer (``.glb`` and ``.gltf``).
+
+Units: glTF is in metres, facer in centimetres; both directions convert (x 100 in, x 0.01 out).
+"""
+
+from facer.io.gltf.animation import (WeightsAnimation, clip_weights,
+                                     weights_animation_from_samples)
+from facer.io.gltf.container import COMPONENT_TYPES, GltfWarning
+from facer.io.gltf.read import GltfFace, load_gltf, read_gltf, read_gltf_animations
+from facer.io.gltf.write import METRES_PER_UNIT, write_glb, write_gltf
+
+__all__ = [
+    "GltfWarning",
+    "WeightsAnimation",
+    "GltfFace",
+    "read_gltf",
+    "load_gltf",
+    "read_gltf_animations",
+    "write_glb",
+    "write_gltf",
+    "weights_animation_from_samples",
+    "clip_weights",
+    "COMPONENT_TYPES",
+    "METRES_PER_UNIT",
+]

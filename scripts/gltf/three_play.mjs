@@ -1,0 +1,61 @@
+// Play a glTF file's animation in three.js and print the world positions of every vertex.
+// Usage: node three_play.mjs FILE.glb ANIMATION TIME... > out.json
+// Prints {"meshes": [{"name", "positions": [[x, y, z] (metres) per vertex of TIME[0]], ...]}]}
+// as {"times": [...], "frames": [[mesh0 flat positions], ...] per time} with one entry per
+// mesh primitive (three.js makes one Mesh per primitive; primitives sharing accessors share
+// vertices, so the first mesh of each glTF mesh is enough).
+import fs from "node:fs";
+import path from "node:path";
+
+const here = path.dirname(new URL(import.meta.url).pathname);
+const root = process.env.FACER_NODE_MODULES || path.join(here, "..", "..", ".node", "node_modules");
+let THREE, GLTFLoader;
+try {
+  THREE = await import(path.join(root, "three", "build", "three.module.js"));
+  ({ GLTFLoader } = await import(path.join(root, "three", "examples", "jsm", "loaders", "GLTFLoader.js")));
+} catch (e) {
+  console.error("three.js not found in " + root + " (run: make node-tools): " + e);
+  process.exit(3);
+}
+const [file, animName, ...timeArgs] = process.argv.slice(2);
+const data = fs.readFileSync(file);
+const buffer = data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength);
+const loader = new GLTFLoader();
+const gltf = await new Promise((resolve, reject) =>
+  loader.parse(buffer, path.dirname(path.resolve(file)) + "/", resolve, reject));
+const scene = gltf.scene;
+const clip = animName === "-" ? null : gltf.animations.find((a) => a.name === animName);
+if (animName !== "-" && !clip) {
+  console.error(`no animation ${animName}; the file has: ` + gltf.animations.map((a) => a.name).join(", "));
+  process.exit(4);
+}
+const mixer = new THREE.AnimationMixer(scene);
+if (clip) mixer.clipAction(clip).play();
+const meshes = [];
+const seen = new Set();
+scene.traverse((o) => {
+  if (o.isMesh && !seen.has(o.geometry.attributes.position)) {
+    seen.add(o.geometry.attributes.position);
+    meshes.push(o);
+  }
+});
+const frames = [];
+const v = new THREE.Vector3();
+for (const t of timeArgs.map(Number)) {
+  mixer.setTime(t);
+  scene.updateMatrixWorld(true);
+  const frame = [];
+  for (const mesh of meshes) {
+    if (mesh.isSkinnedMesh) mesh.skeleton.update();
+    const n = mesh.geometry.attributes.position.count;
+    const out = new Float64Array(3 * n);
+    for (let i = 0; i < n; i++) {
+      mesh.getVertexPosition(i, v);
+      v.applyMatrix4(mesh.matrixWorld);
+      out[3 * i] = v.x; out[3 * i + 1] = v.y; out[3 * i + 2] = v.z;
+    }
+    frame.push({ name: mesh.name, skinned: !!mesh.isSkinnedMesh, positions: Array.from(out) });
+  }
+  frames.push(frame);
+}
+console.log(JSON.stringify({ times: timeArgs.map(Number), animations: gltf.animations.map((a) => [a.name, a.duration]), frames }));
