@@ -85,6 +85,7 @@ class Doc:
         return json.dumps(doc)
 
 
+CM = 100.0  # facer centimetres per glTF metre
 QUAD = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
 QUAD_TRI = np.array([0, 1, 2, 0, 2, 3], np.uint16)
 
@@ -149,14 +150,17 @@ def test_accessor_forms_sparse_normalized_stride_and_zero_targets(tmp_path):
     face = read_gltf(write(tmp_path, doc))
     assert face.target_names == ("jawOpen", "sparse", "onBase", "quant", "empty")
     t = {x.name: x.dense_positions(4) for x in face.targets}
-    np.testing.assert_allclose(t["jawOpen"][2], [0, 0.5, 0])
-    np.testing.assert_allclose(t["sparse"], [[0, 0, 0], [0.25, 0, 0], [0, 0, 0], [0, 0, -1]])
-    np.testing.assert_allclose(t["onBase"], [[1, 1, 1]] + [[0.125] * 3] * 3)
-    np.testing.assert_allclose(t["quant"], [[16383 / 32767, 0, 0], [0, -1, 0], [0, 0, 0], [0, 0, 1]])
+    # glTF metres become facer centimetres
+    np.testing.assert_allclose(t["jawOpen"][2], np.array([0, 0.5, 0]) * CM)
+    np.testing.assert_allclose(t["sparse"], np.array([[0, 0, 0], [0.25, 0, 0], [0, 0, 0],
+                                                      [0, 0, -1]]) * CM)
+    np.testing.assert_allclose(t["onBase"], np.array([[1, 1, 1]] + [[0.125] * 3] * 3) * CM)
+    np.testing.assert_allclose(t["quant"], np.array([[16383 / 32767, 0, 0], [0, -1, 0],
+                                                     [0, 0, 0], [0, 0, 1]]) * CM)
     empty = [x for x in face.targets if x.name == "empty"][0]
     assert len(empty) == 0
     np.testing.assert_array_equal(face.default_weights, [0, 0.5, 0, 0, 0])
-    np.testing.assert_allclose(face.points, QUAD)
+    np.testing.assert_allclose(face.points, QUAD * CM)
     np.testing.assert_allclose(face.normals, np.zeros((4, 3)) + [0, 0, 1])  # interleaved (stride 24)
     np.testing.assert_array_equal(face.triangles, QUAD_TRI.reshape(-1, 3))
 
@@ -177,15 +181,16 @@ def test_node_transforms_instances_and_target_merging(tmp_path):
     add_node(doc, eyes, matrix=m.T.reshape(-1).tolist(), weights=[0.75])   # column-major
     face = read_gltf(write(tmp_path, doc))
     assert face.points.shape == (12, 3) and face.triangles.shape == (6, 3)
-    np.testing.assert_allclose(face.points[:4], QUAD + [0, 10, 0])
+    np.testing.assert_allclose(face.points[:4], (QUAD + [0, 10, 0]) * CM)
     # (x, y) -> (-2y, 2x) then + (0, 10, 0)
-    np.testing.assert_allclose(face.points[4:8], np.column_stack(
-        [-2 * QUAD[:, 1], 2 * QUAD[:, 0], QUAD[:, 2]]) + [0, 10, 0], atol=1e-6)
-    np.testing.assert_allclose(face.points[8:], QUAD + [5, 0, 0])
+    np.testing.assert_allclose(face.points[4:8], (np.column_stack(
+        [-2 * QUAD[:, 1], 2 * QUAD[:, 0], QUAD[:, 2]]) + [0, 10, 0]) * CM, atol=1e-4)
+    np.testing.assert_allclose(face.points[8:], (QUAD + [5, 0, 0]) * CM)
     assert face.target_names == ("jawOpen", "teeth_target0", "teeth_target1", "eyes_target0")
     np.testing.assert_array_equal(face.targets[0].indices, [0, 1, 2, 3])
     # target deltas are directions: rotated and scaled with the node, not translated
-    np.testing.assert_allclose(face.targets[1].positions, [[0, 0, 2]] * 4, atol=1e-6)
+    np.testing.assert_allclose(face.targets[1].positions, np.array([[0, 0, 2]] * 4) * CM,
+                               atol=1e-4)
     np.testing.assert_allclose(face.default_weights, [0, 0, 0, 0.75])
     np.testing.assert_array_equal(face.triangles[2], [4, 5, 6])
 
@@ -336,7 +341,7 @@ def parse_glb(path):
 
 
 SIZES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
-NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
 def decode(doc, blob, i):
@@ -397,7 +402,8 @@ def check_spec(doc, blob):
         assert doc["bufferViews"][ia["bufferView"]]["target"] == 34963
         assert ia["count"] % 3 == 0 and decode(doc, blob, p["indices"]).max() < pos["count"]
     for anim in doc.get("animations", []):
-        for s in anim["samplers"]:
+        weights = {c["sampler"] for c in anim["channels"] if c["target"]["path"] == "weights"}
+        for k, s in enumerate(anim["samplers"]):
             inp = doc["accessors"][s["input"]]
             assert inp["componentType"] == 5126 and inp["type"] == "SCALAR"
             assert "min" in inp and "max" in inp
@@ -405,9 +411,13 @@ def check_spec(doc, blob):
             assert (np.diff(times) > 0).all()
             per = 3 if s["interpolation"] == "CUBICSPLINE" else 1
             out = doc["accessors"][s["output"]]
-            assert out["count"] == inp["count"] * per * len(mesh["weights"])
+            if k in weights:
+                assert out["count"] == inp["count"] * per * len(mesh["weights"])
+            else:  # a joint rotation: one unit quaternion per key
+                assert out["count"] == inp["count"] * per and out["type"] == "VEC4"
         for c in anim["channels"]:
-            assert c["target"]["path"] == "weights" and c["target"]["node"] == 0
+            assert (c["target"]["path"], c["target"]["node"] == 0) in (("weights", True),
+                                                                       ("rotation", False))
 
 
 def small_face():
@@ -522,8 +532,8 @@ def test_loaded_character_evaluates_targets_and_default_weights(tmp_path):
     add_node(doc, quad_mesh(doc, [{"POSITION": d}], names=["mouthSmile_L"], weights=[0.5]))
     face = load_gltf(write(tmp_path, doc))
     assert face.dofs["mouthSmile_L"].default == 0.5
-    np.testing.assert_allclose(face.evaluate().points[0], QUAD + [0, 0, 0.5])
-    np.testing.assert_allclose(face.evaluate({"mouthSmile_L": 1}).points[0], QUAD + [0, 0, 1])
+    np.testing.assert_allclose(face.evaluate().points[0], (QUAD + [0, 0, 0.5]) * CM)
+    np.testing.assert_allclose(face.evaluate({"mouthSmile_L": 1}).points[0], (QUAD + [0, 0, 1]) * CM)
     assert face.au_map.gains("AU12L") == {"mouthSmile_L": 1.0}
 
 
@@ -551,17 +561,17 @@ def test_truncated_or_corrupted_glb_raises_format_error_only(tmp_path_factory, d
 def test_material_colour_only_when_the_file_gives_one(tmp_path):
     doc = good_doc()
     white = {"baseColorFactor": [1, 1, 1, 1]}
-    textured = {"baseColorFactor": [0.2, 0.2, 0.2, 1], "baseColorTexture": {"index": 0}}
     doc.json["materials"] = [{"name": "Eye_L", "pbrMetallicRoughness": white},
                              {"name": "skinMat", "pbrMetallicRoughness":
                               {"baseColorFactor": [0.5, 0.25, 0.125, 1]}},
-                             {"name": "teeth", "pbrMetallicRoughness": textured}]
+                             {"name": "teeth", "pbrMetallicRoughness": {}}]
     prim = doc.json["meshes"][0]["primitives"][0]
     prim["material"] = 0
     doc.json["meshes"][0]["primitives"] += [dict(prim, material=1), dict(prim, material=2)]
     face = read_gltf(write(tmp_path, doc))
     assert set(face.parts) == {"sclera", "skin", "teeth"}
-    assert face.materials == {"skin": {"color": (0.5, 0.25, 0.125), "name": "skinMat"}}
+    assert face.materials == {"skin": {"color": (0.5, 0.25, 0.125), "name": "skinMat"},
+                              "sclera": {"name": "Eye_L"}, "teeth": {"name": "teeth"}}
     # the two primitives share their accessors, hence their vertices
     assert len(face.points) == 4 and len(face.triangles) == 6
 

@@ -180,12 +180,45 @@ def _check_schema(value, spec, where: str, fail) -> None:
         raise fail(f"{where}: expected {_TAG_TEXT[spec]}, got {json.dumps(value)[:40]}")
 
 
+_TOP_LISTS = {"scenes", "nodes", "meshes", "materials", "accessors", "bufferViews", "buffers",
+              "animations", "skins", "textures", "images", "samplers", "cameras"}
+
+
+class _Node:
+    """Attribute access to a checked JSON object: ``doc.nodes[3].mesh``; a missing field is
+    None (an empty list for the document's top-level arrays)."""
+
+    __slots__ = ("_data", "_top", "_cache")
+
+    def __init__(self, data: dict, top: bool = False) -> None:
+        self._data = data
+        self._top = top
+        self._cache: dict = {}
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if name in self._cache:
+            return self._cache[name]
+        value = self._data.get(name)
+        if value is None and self._top and name in _TOP_LISTS:
+            value = []
+        out = self._cache[name] = _wrap(value)
+        return out
+
+
+def _wrap(value):
+    if isinstance(value, dict):
+        return _Node(value)
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        return [_wrap(v) for v in value]
+    return value
+
+
 class GltfFile:
     """A parsed glTF document with its buffers, and accessor decoding."""
 
     def __init__(self, path: PathArg) -> None:
-        from pygltflib import GLTF2
-
         self.path = Path(path)
         data = read_bytes(self.path, "glTF file")
         bin_chunk = None
@@ -204,10 +237,7 @@ class GltfFile:
         version = raw["asset"]["version"]
         if not version.startswith("2."):
             raise self.error(f"asset.version: expected 2.x (glTF 2.0), got {version or 'none'!r}")
-        try:
-            self.doc = GLTF2.from_json(text, infer_missing=True)
-        except Exception as err:  # dataclasses_json raises assorted types on bad schemas
-            raise self.error(f"not a valid glTF 2.0 document: {err}") from None
+        self.doc = _Node(raw, top=True)
         self.raw = raw
         self.buffers = [self._buffer(i, b, bin_chunk) for i, b in enumerate(self.doc.buffers)]
         self._cache: dict[int, np.ndarray] = {}
@@ -252,27 +282,40 @@ class GltfFile:
             if i != 0 or bin_chunk is None:
                 raise self.error(f"{where}: no uri and no GLB binary chunk to refer to")
             data = bin_chunk
-        elif uri.startswith("data:"):
-            head, sep, payload = uri.partition(",")
-            if not sep or ";base64" not in head:
-                raise self.error(f"{where}: expected a base64 data URI, got {uri[:40]!r}")
-            try:
-                data = base64.b64decode(payload, validate=False)
-            except ValueError as err:
-                raise self.error(f"{where}: bad base64 data ({err})") from None
         else:
-            file = self.path.parent / unquote(uri)
-            try:
-                data = file.read_bytes()
-            except OSError:
-                raise self.error(f"{where}: buffer file {uri!r} not found beside the glTF "
-                                 f"file") from None
+            data = self.uri_bytes(uri, where)
         length = buf.byteLength
         if length is None or length < 0:
             raise self.error(f"{where}: expected a byteLength, got {length!r}")
         if len(data) < length:
             raise self.error(f"{where}: expected {length} bytes, got {len(data)} (truncated)")
         return data
+
+    def uri_bytes(self, uri: str, where: str) -> bytes:
+        """The bytes a buffer or image ``uri`` names: a base64 ``data:`` URI or a file beside
+        the glTF file."""
+        if uri.startswith("data:"):
+            head, sep, payload = uri.partition(",")
+            if not sep or ";base64" not in head:
+                raise self.error(f"{where}: expected a base64 data URI, got {uri[:40]!r}")
+            try:
+                return base64.b64decode(payload, validate=False)
+            except ValueError as err:
+                raise self.error(f"{where}: bad base64 data ({err})") from None
+        file = self.path.parent / unquote(uri)
+        try:
+            return file.read_bytes()
+        except OSError:
+            raise self.error(f"{where}: file {uri[:80]!r} not found beside the glTF "
+                             f"file") from None
+
+    def view_bytes(self, view_index: int, where: str) -> bytes:
+        """The bytes of buffer view ``view_index`` (an image's, say)."""
+        arr = self._view_elements(view_index, 0, 0, 1, np.dtype(np.uint8), where, packed=True)
+        view = self.doc.bufferViews[view_index]
+        start = view.byteOffset or 0
+        del arr
+        return bytes(self.buffers[view.buffer][start:start + view.byteLength])
 
     # -- accessors --------------------------------------------------------------------------
     def accessor(self, index: int | None, where: str) -> np.ndarray:

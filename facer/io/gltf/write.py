@@ -33,8 +33,8 @@
   written target (in-betweens' hat functions, combination products: the activations facer
   computes), joint rotations are unit quaternions made continuous (no sign flips between keys);
   all ``LINEAR``. The glTF mesh at every sample time is facer's frame at that time (to float32
-  rounding). :class:`~facer.io.gltf.animation.WeightsAnimation` curves on a face with no
-  in-betweens, correctives or skeleton are written exactly instead (``CUBICSPLINE``, ``LINEAR``
+  rounding). :class:`~facer.io.gltf.animation.WeightsAnimation` curves of morph targets on a
+  face with no in-betweens or correctives are written exactly instead (``CUBICSPLINE``, ``LINEAR``
   or ``STEP`` on the union of their key times);
 * **the rig** travels in the document's ``extras.facer``: DOFs with ranges and defaults,
   groups, expressions and bindings (:meth:`Rig.to_dict <facer.rig.Rig.to_dict>`), the AU map,
@@ -454,7 +454,7 @@ def write_glb(path: PathArg, character, animations: Iterable = (), *, fps: float
             raise FacerError("glTF export: pass animations as a list (clips or "
                              "WeightsAnimation), or a mapping of name -> channels as the whole "
                              "argument")
-        exact = (isinstance(anim, WeightsAnimation) and not has_shapes and skeleton is None
+        exact = (isinstance(anim, WeightsAnimation) and not has_shapes
                  and all(k in morphs.names for k in anim.channels))
         if isinstance(anim, WeightsAnimation) and not exact:
             unknown = [k for k in anim.channels if k not in character.dofs]
