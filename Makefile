@@ -7,7 +7,12 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.facer-installed
 OUT    ?= out
 
-.PHONY: all demo test bench gallery sysdeps install clean
+# glTF consumers the tests play exports in (Khronos glTF-Validator, three.js), in .node/
+NODE_DIR   := .node
+NODE_STAMP := $(NODE_DIR)/.facer-installed
+NODE_PKGS  := gltf-validator@2.0.0-dev.3.10 three@0.187.0
+
+.PHONY: all demo test bench gallery sysdeps install node-tools clean
 
 all: test
 
@@ -23,13 +28,23 @@ $(STAMP): pyproject.toml | $(PY)
 
 install: $(STAMP)
 
+$(NODE_STAMP): Makefile
+	@command -v node >/dev/null && command -v npm >/dev/null || \
+	  { if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	      apt-get update -q && apt-get install -y -q nodejs npm; \
+	    else echo "error: the glTF tests need node and npm: install nodejs and npm" >&2; exit 1; fi; }
+	npm install -q --prefix $(NODE_DIR) --no-audit --no-fund --no-save $(NODE_PKGS)
+	@touch $@
+
+node-tools: $(NODE_STAMP)
+
 sysdeps:
 	@bash scripts/ensure-offscreen-gl.sh
 
 demo: $(STAMP) sysdeps
 	$(VENV)/bin/facer play clips/emotion_tour.toml -o $(OUT)/emotion_tour.mp4
 
-test: $(STAMP) sysdeps
+test: $(STAMP) sysdeps node-tools
 	$(PY) -m pytest -q
 
 bench: $(STAMP) sysdeps
@@ -40,4 +55,4 @@ gallery: $(STAMP) sysdeps
 	$(VENV)/bin/facer gallery -o $(OUT)/gallery
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info
+	rm -rf $(VENV) $(OUT) $(NODE_DIR) .pytest_cache build *.egg-info

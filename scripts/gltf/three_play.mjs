@@ -6,6 +6,17 @@
 // vertices, so the first mesh of each glTF mesh is enough).
 import fs from "node:fs";
 import path from "node:path";
+import { fileURLToPath, pathToFileURL } from "node:url";
+
+// three.js reports progress with the DOM's ProgressEvent, which node lacks
+globalThis.ProgressEvent ??= class extends Event {
+  constructor(type, init = {}) { super(type); Object.assign(this, init); }
+};
+// three.js fetches external buffers; node's fetch has no file: URLs, so serve them here
+globalThis.fetch = async (input) => {
+  const url = typeof input === "string" ? input : input.url;
+  return new Response(fs.readFileSync(fileURLToPath(url)));
+};
 
 const here = path.dirname(new URL(import.meta.url).pathname);
 const root = process.env.FACER_NODE_MODULES || path.join(here, "..", "..", ".node", "node_modules");
@@ -22,7 +33,7 @@ const data = fs.readFileSync(file);
 const buffer = data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength);
 const loader = new GLTFLoader();
 const gltf = await new Promise((resolve, reject) =>
-  loader.parse(buffer, path.dirname(path.resolve(file)) + "/", resolve, reject));
+  loader.parse(buffer, pathToFileURL(path.dirname(path.resolve(file))).href + "/", resolve, reject));
 const scene = gltf.scene;
 const clip = animName === "-" ? null : gltf.animations.find((a) => a.name === animName);
 if (animName !== "-" && !clip) {
@@ -30,7 +41,13 @@ if (animName !== "-" && !clip) {
   process.exit(4);
 }
 const mixer = new THREE.AnimationMixer(scene);
-if (clip) mixer.clipAction(clip).play();
+if (clip) {
+  // play once and hold the last key (the default loop would wrap the end time back to 0)
+  const action = mixer.clipAction(clip);
+  action.setLoop(THREE.LoopOnce, 1);
+  action.clampWhenFinished = true;
+  action.play();
+}
 const meshes = [];
 const seen = new Set();
 scene.traverse((o) => {

@@ -1,0 +1,236 @@
+"""glTF as real consumers see it: every export here is checked by the Khronos glTF-Validator
+(0 errors, 0 warnings) and played in three.js, whose vertices must be facer's.
+
+Tolerances: three.js vs ``Character.evaluate`` at the exported sample times, 1e-4 cm (the file
+holds float32 metres: ~2e-6 cm of rounding on a 30 cm head); a facer re-import vs the original,
+1e-4 cm as well. Between samples a consumer interpolates (weights linearly, rotations by slerp)
+and facer evaluates the clip itself, so only sample times are compared.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from gltf_consumers import assert_valid, three_frames
+from test_gltf import Doc, add_node, write
+
+from facer.io.gltf import GltfWarning, load_gltf, read_gltf, write_glb
+
+CM = 100.0
+TOL_CM = 1e-4
+RESOLUTION = 4000  # the face tests' resolution: built once per session
+
+
+@pytest.fixture(scope="module")
+def face():
+    from facer.face import builtin_face
+
+    return builtin_face(RESOLUTION)
+
+
+@pytest.fixture(scope="module")
+def exported(face, tmp_path_factory):
+    from facer.io.clips import load_clip
+
+    clips = [load_clip(f"clips/{n}.toml", face) for n in ("speech", "head_turn")]
+    path = tmp_path_factory.mktemp("export") / "face.glb"
+    write_glb(path, face, clips)
+    return path, clips
+
+
+def test_builtin_face_export_is_valid_and_plays_in_threejs_as_facer_evaluates(face, exported):
+    path, clips = exported
+    assert_valid(path)
+    rest = face.evaluate().points[0]
+    for clip in clips:
+        fps = clip.fps
+        frames = int(round((clip.range[1] - clip.range[0]) * fps))
+        times = clip.range[0] + np.array([0, frames // 5, frames // 2, 3 * frames // 4, frames]) / fps
+        ours = face.evaluate(clip.evaluate(times, face)).points
+        moved = np.linalg.norm(ours - rest, axis=2).max()
+        assert moved > 1.0, (clip.name, moved)     # the clip moves the face by centimetres
+        theirs = three_frames(path, clip.name, times)
+        for i, t in enumerate(times):
+            (mesh,) = theirs[i]                     # primitives share one vertex set
+            assert mesh["skinned"]
+            err = np.linalg.norm(mesh["positions"] * CM - ours[i], axis=1).max()
+            assert err < TOL_CM, (clip.name, t, err)
+
+
+def test_builtin_face_round_trips_to_the_same_character(face, exported):
+    from facer.io.clips import load_clip
+
+    path, _ = exported
+    back = load_gltf(path)
+    assert back.dofs.names == face.dofs.names
+    np.testing.assert_array_equal(back.dofs.defaults, face.dofs.defaults)
+    assert back.morphs.names == face.morphs.names
+    assert len(back.morphs.inbetweens) == len(face.morphs.inbetweens)
+    assert len(back.morphs.combinations) == len(face.morphs.combinations)
+    assert back.morphs.channel_names == face.morphs.channel_names
+    assert back.landmarks == face.landmarks and back.au_map.keys == face.au_map.keys
+    assert list(back.mesh.parts) == list(face.mesh.parts)
+    assert back.skeleton.names == face.skeleton.names
+    for name in ("surprise_to_fear", "speech", "head_turn"):
+        clip = load_clip(f"clips/{name}.toml", face)
+        again = load_clip(f"clips/{name}.toml", back)
+        t = np.linspace(*clip.range, 6)
+        a = face.evaluate(clip.evaluate(t, face))
+        b = back.evaluate(again.evaluate(t, back))
+        assert np.abs(a.points - b.points).max() < TOL_CM, name
+        assert np.abs(a.channels - b.channels).max() < 1e-6, name
+
+
+def test_gltf_with_bin_and_small_rig_export_are_valid(tmp_path):
+    from facer.clip import Clip, ClipChannel
+    from facer.channel import Channel
+    from facer.testrig import test_rig
+
+    rig = test_rig(8)
+    jaw = [d for d in rig.dofs.names if d.startswith("jaw.")][0]
+    clip = Clip([ClipChannel(jaw, Channel([(0, 0), (1, 0.3)]), "test"),
+                 ClipChannel(rig.morphs.names[0], Channel([(0, 0), (0.5, 1), (1, 0)]), "test")],
+                fps=10, range=(0, 1), name="open")
+    out = tmp_path / "rig.gltf"
+    write_glb(out, rig, [clip])
+    assert (tmp_path / "rig.bin").is_file()
+    assert_valid(out)
+    times = np.linspace(0, 1, 11)
+    ours = rig.evaluate(clip.evaluate(times, rig)).points
+    theirs = three_frames(out, "open", times)
+    for i in range(len(times)):
+        assert np.abs(theirs[i][0]["positions"] * CM - ours[i]).max() < TOL_CM
+
+
+# -- import: a skinned file as three.js plays it ------------------------------------------
+def _quat(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    return [*(axis * math.sin(angle / 2)), math.cos(angle / 2)]
+
+
+def _trs(t=(0, 0, 0), q=(0, 0, 0, 1), s=1.0):
+    from scipy.spatial.transform import Rotation
+
+    m = np.eye(4)
+    m[:3, :3] = Rotation.from_quat(q).as_matrix() * s
+    m[:3, 3] = t
+    return m
+
+
+def skinned_doc(translation_channel=False):
+    """A Mixamo-like file: a scaled, rotated armature node above two joints; a skinned strip
+    bound in a pose other than the rest pose; an unskinned hand under the second joint; a
+    morph target; rotation and weights animations."""
+    doc = Doc()
+    xs = np.linspace(0, 2, 9)
+    pts = np.array([[x, y, 0] for x in xs for y in (0.0, 0.2)], np.float32)
+    n = len(pts)
+    tri = []
+    for i in range(len(xs) - 1):
+        a, b, c, d = 2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3
+        tri += [a, c, b, b, c, d]
+    w1 = np.clip((pts[:, 0] - 0.75) / 0.5, 0, 1)
+    joints = np.tile(np.array([0, 1, 0, 0], np.uint8), (n, 1))
+    joints[w1 == 0, 1] = 0              # no joint named with zero weight (the validator warns)
+    weights = np.column_stack([1 - w1, w1, np.zeros(n), np.zeros(n)]).astype(np.float32)
+    delta = np.zeros((n, 3), np.float32)
+    delta[pts[:, 0] > 1.5, 2] = 0.3
+    arm_mesh = {"name": "arm", "primitives": [{
+        "attributes": {"POSITION": doc.acc(pts, "VEC3", bounds=True),
+                       "JOINTS_0": doc.acc(joints, "VEC4", ctype=5121),
+                       "WEIGHTS_0": doc.acc(weights, "VEC4")},
+        "indices": doc.acc(np.array(tri, np.uint16), "SCALAR", 5123),
+        "targets": [{"POSITION": doc.acc(delta, "VEC3", bounds=True)}]}],
+        "extras": {"targetNames": ["bulge"]}}
+    quad = np.array([[0, 0, 0], [0.2, 0, 0], [0.2, 0.2, 0], [0, 0.2, 0]], np.float32)
+    hand_mesh = {"name": "hand", "primitives": [{
+        "attributes": {"POSITION": doc.acc(quad, "VEC3", bounds=True)},
+        "indices": doc.acc(np.array([0, 1, 2, 0, 2, 3], np.uint16), "SCALAR", 5123)}]}
+    doc.json["meshes"] = [arm_mesh, hand_mesh]
+    q_arm = _quat([0, 1, 0], 0.3)
+    doc.json["nodes"] = [
+        {"name": "Armature", "children": [1], "scale": [0.5, 0.5, 0.5], "rotation": q_arm,
+         "translation": [0.1, 0.2, 0]},
+        {"name": "shoulder", "children": [2], "translation": [0, 1, 0],
+         "rotation": _quat([0, 0, 1], 0.2)},
+        {"name": "elbow", "children": [3], "translation": [1, 0, 0]},
+        {"name": "handNode", "mesh": 1, "translation": [1, 0, 0], "scale": [0.5, 0.5, 0.5]},
+        {"name": "armNode", "mesh": 0, "skin": 0},
+    ]
+    # bound at shoulder rotation 0 (not the rest pose's 0.2): the rest pose deforms the strip
+    armature = _trs((0.1, 0.2, 0), q_arm, 0.5)
+    bind0 = armature @ _trs((0, 1, 0))
+    bind1 = bind0 @ _trs((1, 0, 0))
+    ibm = np.stack([np.linalg.inv(bind0), np.linalg.inv(bind1)])
+    doc.json["skins"] = [{"joints": [1, 2], "inverseBindMatrices": doc.acc(
+        ibm.transpose(0, 2, 1).reshape(2, 16).astype(np.float32), "MAT4")}]
+    doc.json["scenes"][0]["nodes"] = [0, 4]
+    times = np.array([0, 0.5, 1.0, 1.5], np.float32)
+    rot = np.array([_quat([0, 0, 1], a) for a in (0.0, 0.8, 1.6, 2.6)], np.float32)
+    rot[2] *= -1                      # the same rotation, the other sign: no flip on import
+    spin = np.array([_quat([1, 0.5, 0], a) for a in (0.0, -0.5, 0.4, 0.9)], np.float32)
+    wts = np.array([0, 1, 0.5, 0.25], np.float32)
+    inp = doc.acc(times.reshape(-1, 1), "SCALAR", bounds=True)
+    doc.json["animations"] = [{"name": "wave", "samplers": [
+        {"input": inp, "output": doc.acc(rot, "VEC4")},
+        {"input": inp, "output": doc.acc(spin, "VEC4")},
+        {"input": inp, "output": doc.acc(wts.reshape(-1, 1), "SCALAR")}],
+        "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}},
+                     {"sampler": 1, "target": {"node": 1, "path": "rotation"}},
+                     {"sampler": 2, "target": {"node": 4, "path": "weights"}}]}]
+    if translation_channel:
+        t_out = doc.acc(np.zeros((4, 3), np.float32), "VEC3")
+        doc.json["animations"][0]["samplers"].append({"input": inp, "output": t_out})
+        doc.json["animations"][0]["channels"].append(
+            {"sampler": 3, "target": {"node": 2, "path": "translation"}})
+    return doc
+
+
+def test_skinned_file_sits_and_moves_where_threejs_puts_it(tmp_path):
+    path = write(tmp_path, skinned_doc(), "arm.glb")
+    assert_valid(path)
+    face = load_gltf(path)
+    assert face.skeleton is not None and face.skin is not None
+    anim = read_gltf(path).animations[0]
+    assert set(anim.channels) >= {"elbow.rx", "elbow.ry", "elbow.rz", "shoulder.rz", "bulge"}
+    clip = anim.to_clip(fps=2)
+    times = np.array([0, 0.5, 1.0, 1.5])
+    ours = face.evaluate(clip.evaluate(times, face)).points
+    theirs = three_frames(path, "wave", times)
+    for i in range(len(times)):
+        three = np.concatenate([m["positions"] for m in theirs[i]]) * CM
+        assert np.abs(three - ours[i]).max() < TOL_CM, (times[i], np.abs(three - ours[i]).max())
+    # at rest (no animation): the pose of the nodes, not the bind pose
+    (rest,) = three_frames(path, None, [0])
+    three = np.concatenate([m["positions"] for m in rest]) * CM
+    np.testing.assert_allclose(face.evaluate().points[0], three, atol=TOL_CM)
+    # the rotation keys became continuous Euler curves: no jump at the sign-flipped key
+    rz = anim.channels["elbow.rz"].values
+    np.testing.assert_allclose(rz, [0, 0.8, 1.6, 2.6], atol=1e-5)
+
+
+def test_translation_channels_are_reported_not_used(tmp_path):
+    path = write(tmp_path, skinned_doc(translation_channel=True), "arm.glb")
+    face = read_gltf(path)
+    notes = [s for s in face.skipped if "translation" in s]
+    assert notes and "elbow" in notes[0] and "rotation DOFs only" in notes[0], face.skipped
+    assert face.animations[0].unused
+
+
+def test_exports_with_exact_curves_are_valid(tmp_path):
+    from facer.channel import Channel
+    from facer.io.gltf import WeightsAnimation
+    from facer.testrig import test_rig
+
+    rig = test_rig(8)
+    a, b = rig.morphs.names[:2]
+    curves = {a: Channel([(0, 0, "flat", "flat"), (0.5, 1, "smooth", "smooth"),
+                          (1.25, 0.2, "flat", "flat")]),
+              b: Channel([(0, 0, "step", "step"), (1, 1, "step", "step")])}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GltfWarning)
+        write_glb(tmp_path / "c.glb", rig, [WeightsAnimation("talk", curves)])
+    assert_valid(tmp_path / "c.glb")
