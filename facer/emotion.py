@@ -175,8 +175,9 @@ def presets_values(presets: Sequence[Preset], character: Character,
     """
     au_map = getattr(character, "au_map", None)
     if au_map is None:
-        raise FacerError(f"character {getattr(character, 'name', '')!r} has no AU map; "
-                         "presets need one to become DOF values")
+        from facer.facs import no_au_map_error
+
+        raise no_au_map_error(character, "presets need to become DOF values")
     keys: dict[str, None] = {}
     for p in presets:
         keys.update(dict.fromkeys(p.aus))

@@ -701,3 +701,21 @@ class AUMap:
         if self.path is None:
             return None
         return ":".join(str(p) for p in self._loc(keypath) if p is not None)
+
+
+def no_au_map_error(character, needed_for: str):
+    """The :class:`~facer.errors.FacerError` for a face without an AU map: what it has
+    instead (targets, joints) and how to give one (``--au-map FILE``)."""
+    from facer.errors import FacerError
+
+    morphs = getattr(character, "morphs", None)
+    names = list(getattr(morphs, "names", ()))
+    skeleton = getattr(character, "skeleton", None)
+    joints = list(getattr(skeleton, "names", ())) if skeleton is not None else []
+    shown = ", ".join(names[:12]) + (f", ... ({len(names) - 12} more)" if len(names) > 12 else "")
+    has = f"{len(names)} morph targets ({shown or 'none'}) not ARKit-named"
+    if joints:
+        has += f", {len(joints)} joints ({', '.join(joints[:8])}{', ...' * (len(joints) > 8)})"
+    return FacerError(f"face {getattr(character, 'name', '')!r} has no AU map, which "
+                      f"{needed_for}; it has {has}. Give one with --au-map FILE (a TOML table "
+                      "per AU of dof = gain, like presets/au/builtin.toml)")

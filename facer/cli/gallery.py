@@ -63,17 +63,23 @@ def register(subparsers) -> None:
     p.add_argument("--size", default="300x360", metavar="WxH",
                    help="size of one face tile in pixels (default: 300x360)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
+    from facer.cli.render import add_au_map_option
+
+    add_au_map_option(p)
     p.set_defaults(func=run)
 
 
 def _face(args):
-    if args.face:
-        from facer.io.faces import load_face
+    from facer.io.faces import load_face
 
-        return load_face(args.face)
+    if args.face:
+        return load_face(args.face, au_map=args.au_map)
     from facer.face import builtin_face
 
-    return builtin_face(args.resolution)
+    face = builtin_face(args.resolution)
+    from facer.io.faces import with_au_map
+
+    return with_au_map(face, args.au_map)
 
 
 def _au_keys(face, args) -> list[str]:
@@ -212,9 +218,9 @@ def run(args) -> int:
     size = parse_size(args.size)
     face = _face(args)
     if face.au_map is None:
-        from facer.errors import FacerError
+        from facer.facs import no_au_map_error
 
-        raise FacerError(f"face {face.name!r} has no AU map: nothing to show")
+        raise no_au_map_error(face, "the gallery shows")
     tiler = _Tiler(face, size, ("front", "three-quarter"))
     written = []
     try:

@@ -51,12 +51,12 @@ def _wrap(label: str, text: str) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.file is not None and str(args.file).lower().endswith(".anim"):
         return _anim(args)
-    from facer.io.faces import describe_face, face_animations, load_face
+    from facer.io.faces import describe_face, load_face_file
 
     if args.file is None:
         print("facer info: building the built-in face ...", file=sys.stderr)
-    face = load_face(args.file)
-    info = describe_face(face, face_animations(args.file))
+    face, animations, unused = load_face_file(args.file)
+    info = describe_face(face, animations, unused)
     info["file"] = args.file or "(built-in face)"
     if args.json:
         print(json.dumps(info, indent=2))
@@ -75,17 +75,24 @@ def run(args: argparse.Namespace) -> int:
     n_aus = len({k.rstrip('LR') for k in info["aus"]})
     if face.au_map is None:
         lines.append(_wrap("AUs", "none (no AU map: targets are not ARKit-named and the face "
-                                  "carries no map)"))
+                                  "carries no map; --au-map FILE gives one)"))
     else:
         lines.append(_wrap("AUs", f"{n_aus} covered: {' '.join(info['aus'])}"))
         lines.append(_wrap("AUs missing", " ".join(info["aus_missing"]) or "none"))
     anims = info["animations"]
     if anims:
         lines.append(_wrap("animations", "; ".join(
-            f"{a['name']} ({a['channels']} channels, {a['span'][0]:g}..{a['span'][1]:g} s)"
-            for a in anims)))
+            f"{k}: {a['name']} ({a['duration']:g} s, {a['channels']} channels, keys at "
+            f"{a['key_rate']:g} fps)" for k, a in enumerate(anims))))
     else:
         lines.append(_wrap("animations", "none"))
+    (x0, y0, z0), (x1, y1, z1) = info["bounds_cm"]
+    lines.append(_wrap("bounds", f"{x1 - x0:.3g} x {y1 - y0:.3g} x {z1 - z0:.3g} cm (x {x0:.3g}"
+                                 f"..{x1:.3g}, y {y0:.3g}..{y1:.3g}, z {z0:.3g}..{z1:.3g})"))
+    if info["unused"]:
+        lines.append(_wrap("not used", f"{len(info['unused'])}:"))
+        lines.extend(textwrap.fill(u, width=100, initial_indent=" " * 12 + "- ",
+                                   subsequent_indent=" " * 14) for u in info["unused"])
     print("\n".join(lines))
     return 0
 

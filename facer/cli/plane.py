@@ -51,6 +51,9 @@ def register(subparsers) -> None:
     p.add_argument("--aa", default="fxaa", choices=("none", "fxaa", "ssaa"),
                    help="anti-aliasing (default: fxaa)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
+    from facer.cli.render import add_au_map_option
+
+    add_au_map_option(p)
     p.set_defaults(func=run)
 
 
@@ -254,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
     presets = load_presets(args.dir)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     say(f"facer plane: loading {args.face or 'the built-in face'} ...")
-    face = faces.load_face(args.face)
+    face = faces.load_face(args.face, au_map=args.au_map)
     n = args.grid * args.grid
 
     def progress(i: int, total: int) -> None:

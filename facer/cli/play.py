@@ -33,13 +33,21 @@ def register(subparsers) -> None:
             input gives the same bytes. mp4 and webm sizes are rounded to multiples of 16
             (the codecs' macro blocks); a note says so when that changes the size.
 
+            CLIP may also be a .glb/.gltf: its stored animation (--animation NAME or INDEX,
+            default the first; `facer info FILE` lists them) plays on the file's own face at
+            the rate of its keys (--fps overrides), morph weights and joint rotations together.
+
             Examples:
               facer play clips/emotion_tour.toml -o out/emotion_tour.mp4
+              facer play facecap.glb --animation 0 -o facecap.mp4
               facer play clips/blink.toml -o blink.gif --size 320x240 --fps 15
               facer play clip.toml -o frames/ --camera three-quarter"""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("clip", metavar="CLIP", help="the clip to play")
+    p.add_argument("clip", metavar="CLIP", help="the clip to play (or a .glb/.gltf with "
+                   "stored animations)")
+    p.add_argument("--animation", metavar="NAME|INDEX",
+                   help="which stored animation of a .glb/.gltf CLIP (default: the first)")
     p.add_argument("-o", "--output", metavar="OUT",
                    help="video file or folder/ (default: CLIP's name with .mp4, here)")
     p.add_argument("--face", metavar="FILE",
@@ -76,10 +84,19 @@ def run(args: argparse.Namespace) -> int:
             f"({fmt} needs multiples of 16)")
     if not Path(args.clip).is_file():  # say so before the face takes seconds to build
         read_bytes(args.clip, "clip")
-    say(f"facer play: loading {args.face or 'the built-in face'} ...")
-    face = load_face(args.face)
-    clip = load_clip(args.clip, face)
-    player = Player(face, clip, fps=args.fps)
+    if Path(args.clip).suffix.lower() in (".glb", ".gltf"):
+        face, clip, fps = stored_clip(args, say)
+    else:
+        if args.animation is not None:
+            from facer.errors import FacerError
+
+            raise FacerError(f"--animation picks a stored animation of a .glb/.gltf; "
+                             f"{args.clip} is a clip file")
+        say(f"facer play: loading {args.face or 'the built-in face'} ...")
+        face = load_face(args.face, au_map=args.au_map)
+        clip = load_clip(args.clip, face)
+        fps = args.fps
+    player = Player(face, clip, fps=fps)
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         with Progress(len(player), "facer play", quiet=args.quiet) as bar:
             written = render_clip(scene, player.chunks(CHUNK_FRAMES), out_text, player.fps,
@@ -87,3 +104,48 @@ def run(args: argparse.Namespace) -> int:
     say(f"facer play: {len(player)} frames at {player.fps:g} fps, {size[0]}x{size[1]}")
     print(written)
     return 0
+
+
+def stored_clip(args, say):
+    """(face, clip, fps) for ``facer play FILE.glb``: the file's animation chosen by
+    ``--animation`` on the file's face (or ``--face``), at its key rate unless ``--fps``."""
+    import numpy as np
+
+    from facer.errors import FacerError, UnknownNameError
+    from facer.io.faces import key_rate, load_face, load_face_file
+
+    say(f"facer play: loading {args.clip} ...")
+    face, animations, _ = load_face_file(args.clip, args.au_map)
+    if args.face:
+        face = load_face(args.face, au_map=args.au_map)
+    if not animations:
+        raise FacerError(f"{args.clip}: the file stores no animation facer plays (facer info "
+                         "says what it holds)")
+    names = [a.name for a in animations]
+    pick = args.animation
+    if pick is None:
+        anim = animations[0]
+    elif pick in names:
+        anim = animations[names.index(pick)]
+    elif pick.isascii() and pick.isdigit() and int(pick) < len(animations):
+        anim = animations[int(pick)]
+    else:
+        raise UnknownNameError("animation", [pick], [f"{i}: {n}" for i, n in enumerate(names)],
+                               str(args.clip))
+    if not anim.channels:
+        raise FacerError(f"{args.clip}: animation {anim.name!r} has no channel facer plays: "
+                         + "; ".join(anim.unused))
+    fps = args.fps or key_rate(anim)
+    for note in anim.unused:
+        say(f"facer play: not played: {note}")
+    # joint axes the face has no DOF for (a hinge's other axes) hold 0 in a file facer wrote
+    keep = {}
+    for name, channel in anim.channels.items():
+        if name in face.dofs:
+            keep[name] = channel
+        elif np.abs(channel.values).max(initial=0.0) > 1e-6:
+            say(f"facer play: not played: channel {name!r}: the face has no DOF of that name")
+    from facer.io.gltf import WeightsAnimation
+
+    anim = WeightsAnimation(anim.name, keep, anim.interpolation, anim.unused)
+    return face, anim.to_clip(fps), fps

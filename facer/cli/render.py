@@ -6,7 +6,8 @@ import argparse
 import sys
 import textwrap
 
-__all__ = ["register", "run", "parse_pose", "pose_values", "add_view_options"]
+__all__ = ["register", "run", "parse_pose", "pose_values", "add_view_options",
+           "add_au_map_option"]
 
 
 def register(subparsers) -> None:
@@ -58,6 +59,15 @@ def add_view_options(p: argparse.ArgumentParser, default_aa: str) -> None:
                    help=f"anti-aliasing: none, fxaa (a post pass, cheap) or ssaa (2x2 "
                    f"supersampling, best) (default: {default_aa})")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
+    add_au_map_option(p)
+
+
+def add_au_map_option(p: argparse.ArgumentParser) -> None:
+    """--au-map FILE: an AU map for a face that has none (or to replace its own)."""
+    p.add_argument("--au-map", metavar="FILE", dest="au_map",
+                   help="an AU map (TOML, like presets/au/builtin.toml) for the face, in place "
+                   "of its own; a face with neither ARKit names nor a map needs one for AUs, "
+                   "presets and the plane")
 
 
 def parse_pose(text: str) -> dict[str, float]:
@@ -121,9 +131,9 @@ def pose_values(face, args) -> "np.ndarray":  # noqa: F821
         from facer.facs import parse_code
 
         if face.au_map is None:
-            from facer.errors import FacerError
+            from facer.facs import no_au_map_error
 
-            raise FacerError(f"face {face.name!r} has no AU map, so --aus cannot move it")
+            raise no_au_map_error(face, "--aus needs to move it")
         values = face.au_map.to_values(parse_code(args.aus), dofs)
     elif args.at:
         from facer.emotion import EmotionPlane
@@ -151,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     parse_camera(args.camera)  # fail before the (slower) face build
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
-    face = load_face(args.face)
+    face = load_face(args.face, au_map=args.au_map)
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)

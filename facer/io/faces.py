@@ -27,7 +27,8 @@ from pathlib import Path
 
 from facer.errors import FormatError
 
-__all__ = ["load_face", "face_animations", "describe_face", "FACE_KINDS", "face_kind"]
+__all__ = ["load_face", "load_face_file", "face_animations", "describe_face", "with_au_map",
+           "FACE_KINDS", "face_kind", "key_rate"]
 
 PathArg = str | PathLike[str]
 
@@ -60,17 +61,45 @@ def face_kind(path: PathArg) -> tuple[str, Path]:
     return kind, p
 
 
-def load_face(path: PathArg | None = None):
-    """The :class:`~facer.character.Character` at ``path`` (see the module docstring)."""
+def with_au_map(character, au_map: PathArg | None):
+    """``character`` with the AU map read from ``au_map`` (a copy; None: unchanged). The map's
+    DOFs must be the character's (unknown names are listed with the known ones)."""
+    if au_map is None:
+        return character
+    import copy
+
+    from facer.facs import AUMap
+
+    amap = AUMap.from_toml(au_map)
+    amap.validate(character.dofs)
+    out = copy.copy(character)
+    out.au_map = amap
+    return out
+
+
+def load_face(path: PathArg | None = None, au_map: PathArg | None = None):
+    """The :class:`~facer.character.Character` at ``path`` (see the module docstring), with
+    the AU map of file ``au_map`` when given (:func:`with_au_map`)."""
+    return load_face_file(path, au_map)[0]
+
+
+def load_face_file(path: PathArg | None = None, au_map: PathArg | None = None):
+    """``(character, animations, unused)``: the face at ``path`` (with ``au_map``), the
+    animations stored with it (glTF) and what of the file was not used, with reasons."""
     if path is None:
         from facer.face import builtin_face
 
-        return builtin_face()
+        return with_au_map(builtin_face(), au_map), (), ()
     kind, p = face_kind(path)
     if kind == "gltf":
-        from facer.io.gltf import load_gltf
+        from facer.io.gltf import load_gltf, read_gltf
 
-        return load_gltf(p)
+        data = read_gltf(p)
+        return with_au_map(load_gltf(p, face=data), au_map), data.animations, data.skipped
+    return with_au_map(_load_other(kind, p), au_map), (), ()
+
+
+def _load_other(kind: str, p: Path):
     if kind == "cse169":
         from facer.io.cse169 import load_character
 
@@ -82,8 +111,23 @@ def load_face(path: PathArg | None = None):
     return load_obj_set(p.parent, neutral=p)
 
 
+def key_rate(animation, default: float = 30.0) -> float:
+    """The frame rate an animation's keys were sampled at: 1 / the median spacing of its key
+    times (rounded to 1/1000 fps), ``default`` with fewer than two keys."""
+    import numpy as np
+
+    times = [c.times for c in animation.channels.values() if len(c) > 1]
+    if not times:
+        return default
+    steps = np.diff(np.unique(np.concatenate(times)))
+    steps = steps[steps > 1e-9]
+    if not len(steps):
+        return default
+    return float(round(1.0 / float(np.median(steps)), 3))
+
+
 def face_animations(path: PathArg | None):
-    """The animations stored with a face file: glTF weights animations (empty otherwise)."""
+    """The animations stored with a face file: glTF animations (empty otherwise)."""
     if path is None:
         return ()
     kind, p = face_kind(path)
@@ -94,16 +138,22 @@ def face_animations(path: PathArg | None):
     return read_gltf_animations(p)
 
 
-def describe_face(character, animations=()) -> dict:
+def describe_face(character, animations=(), unused=()) -> dict:
     """What a face has, as plain data (what ``facer info`` prints).
 
     Keys: ``name``, ``vertices``, ``triangles``, ``parts`` {part: triangles}, ``targets``
     (names), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
     bilateral keys first), ``aus_missing`` (catalogue AUs it cannot play), ``animations``
-    [{name, channels, span}].
+    [{name, channels, span, duration, key_rate, unused}], ``bounds_cm`` (the rest pose at
+    the default DOF values, ``[[x0, y0, z0], [x1, y1, z1]]`` centimetres), ``unused`` (what
+    of the file was not used, each with the reason).
     """
+    import numpy as np
+
     from facer.facs import AU_CATALOGUE
 
+    rest = character.evaluate().points[0].astype(np.float64)
+    lo, hi = rest.min(axis=0), rest.max(axis=0)
     au_map = character.au_map
     served, missing = [], []
     for number in sorted(AU_CATALOGUE):
@@ -125,5 +175,9 @@ def describe_face(character, animations=()) -> dict:
         "aus": served,
         "aus_missing": missing,
         "animations": [{"name": a.name, "channels": len(a.channels),
-                        "span": tuple(float(x) for x in a.span)} for a in animations],
+                        "span": tuple(float(x) for x in a.span),
+                        "duration": float(a.span[1] - a.span[0]), "key_rate": key_rate(a),
+                        "unused": list(getattr(a, "unused", ()))} for a in animations],
+        "bounds_cm": [[float(x) for x in lo], [float(x) for x in hi]],
+        "unused": list(unused),
     }
