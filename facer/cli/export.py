@@ -49,7 +49,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from facer.errors import FacerError
     from facer.io.clips import load_clip
-    from facer.io.faces import load_face
+    from facer.io.faces import load_face, with_au_map
     from facer.io.gltf.animation import clip_times
     from facer.io.gltf.write import write_glb
     from facer.io.text import read_bytes
@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             read_bytes(c, "clip")
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     say(f"facer export: loading {args.face or 'the built-in face'} ...")
-    face = load_face(args.face, au_map=args.au_map)
+    face = with_au_map(load_face(args.face), args.au_map)
     clips = [load_clip(c, face) for c in args.clips]
     total = sum(len(clip_times(c, args.fps)) for c in clips)
     with Progress(total, "facer export", quiet=args.quiet) as bar:

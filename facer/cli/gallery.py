@@ -70,10 +70,10 @@ def register(subparsers) -> None:
 
 
 def _face(args):
-    from facer.io.faces import load_face
+    from facer.io.faces import load_face, with_au_map
 
     if args.face:
-        return load_face(args.face, au_map=args.au_map)
+        return with_au_map(load_face(args.face), args.au_map)
     from facer.face import builtin_face
 
     face = builtin_face(args.resolution)

@@ -257,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
     presets = load_presets(args.dir)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     say(f"facer plane: loading {args.face or 'the built-in face'} ...")
-    face = faces.load_face(args.face, au_map=args.au_map)
+    face = faces.with_au_map(faces.load_face(args.face), args.au_map)
     n = args.grid * args.grid
 
     def progress(i: int, total: int) -> None:

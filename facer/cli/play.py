@@ -61,7 +61,7 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from facer.io.clips import load_clip
-    from facer.io.faces import load_face
+    from facer.io.faces import load_face, with_au_map
     from facer.io.text import read_bytes
     from facer.player import Player
     from facer.progress import Progress
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
             raise FacerError(f"--animation picks a stored animation of a .glb/.gltf; "
                              f"{args.clip} is a clip file")
         say(f"facer play: loading {args.face or 'the built-in face'} ...")
-        face = load_face(args.face, au_map=args.au_map)
+        face = with_au_map(load_face(args.face), args.au_map)
         clip = load_clip(args.clip, face)
         fps = args.fps
     player = Player(face, clip, fps=fps)
@@ -112,12 +112,12 @@ def stored_clip(args, say):
     import numpy as np
 
     from facer.errors import FacerError, UnknownNameError
-    from facer.io.faces import key_rate, load_face, load_face_file
+    from facer.io.faces import key_rate, load_face, load_face_file, with_au_map
 
     say(f"facer play: loading {args.clip} ...")
     face, animations, _ = load_face_file(args.clip, args.au_map)
     if args.face:
-        face = load_face(args.face, au_map=args.au_map)
+        face = with_au_map(load_face(args.face), args.au_map)
     if not animations:
         raise FacerError(f"{args.clip}: the file stores no animation facer plays (facer info "
                          "says what it holds)")

@@ -153,7 +153,7 @@ def pose_values(face, args) -> "np.ndarray":  # noqa: F821
 
 
 def run(args: argparse.Namespace) -> int:
-    from facer.io.faces import load_face
+    from facer.io.faces import load_face, with_au_map
     from facer.render.scene import Scene, parse_camera, parse_size
     from facer.render.video import write_png
 
@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     parse_camera(args.camera)  # fail before the (slower) face build
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
-    face = load_face(args.face, au_map=args.au_map)
+    face = with_au_map(load_face(args.face), args.au_map)
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)
