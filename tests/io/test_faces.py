@@ -65,7 +65,11 @@ def test_gltf_with_animations(tmp_path):
     assert info["targets"] == ["jawOpen", "mouthSmileLeft"]
     assert "AU26" in info["aus"] and "AU12L" in info["aus"] and "AU12" not in info["aus"]
     assert "AU1" in info["aus_missing"]
-    assert info["animations"] == [{"name": "blink", "channels": 2, "span": (0.0, 1.0)}]
+    assert info["animations"] == [{"name": "blink", "channels": 2, "span": (0.0, 1.0),
+                                   "duration": 1.0, "key_rate": 1.0, "unused": []}]
+    assert info["unused"] == []
+    np.testing.assert_allclose(info["bounds_cm"], [face.mesh.points.min(0),
+                                                   face.mesh.points.max(0)], atol=1e-6)
     np.testing.assert_allclose(face.evaluate({"mouthSmileLeft": 1}).points[0, 1], [1, 0, 0.5],
                                atol=1e-6)
 
