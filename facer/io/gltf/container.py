@@ -357,6 +357,12 @@ class GltfFile:
             raise self.error(f"{where}: count: expected a whole number >= 0, got {count!r}")
         dtype = np.dtype(ctype).newbyteorder("<")
         if acc.bufferView is None:
+            # zeros: a real file's count matches an attribute stored somewhere, so a count
+            # beyond the bytes of all buffers is refused before allocating
+            held = sum(len(b) for b in self.buffers)
+            if count > max(held, 1):
+                raise self.error(f"{where}: count {count} of an accessor without a buffer view "
+                                 f"exceeds the {held} bytes the file's buffers hold")
             values = np.zeros((count, ncomp), dtype=dtype)
         else:
             values = self._view_elements(acc.bufferView, acc.byteOffset or 0, count, ncomp,

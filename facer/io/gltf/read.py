@@ -13,13 +13,29 @@ import numpy as np
 
 from facer.errors import FormatError, UnknownNameError
 from facer.io.gltf.animation import WeightsAnimation
-from facer.io.gltf.container import FAN, STRIP, TRIANGLES, GltfFile, GltfWarning
+from facer.io.gltf.container import (FAN, STRIP, TRIANGLES, GltfFile, GltfWarning,
+                                     _check_schema)
 
 __all__ = ["GltfFace", "read_gltf", "load_gltf", "read_gltf_animations", "euler_continuous",
            "UNITS_PER_METRE"]
 
 #: facer centimetres per glTF metre.
 UNITS_PER_METRE = 100.0
+
+# the fields of extras.facer (version 1) the loader reads, in the container's schema terms
+_EXTRAS = {
+    "version!": "int", "name": "string", "unit": "string", "generator": "string",
+    "rig!": {"dofs!": {"*": {"default": "number", "min": "number", "max": "number",
+                             "kind": "string"}}, "groups": {"*": {"*": "number"}},
+             "expressions": ["string"], "morphs": {"*": "string"}, "joints": {"*": "string"}},
+    "targets!": ["string"],
+    "inbetweens": [{"target!": "string", "weight!": "number", "shape!": "string"}],
+    "combinations": [{"name!": "string", "drivers!": ["string"], "mode!": "string"}],
+    "channels": {"*": "string"}, "parts": ["string"], "landmarks": {"*": "index"},
+    "materials": {"*": {"*": "any"}},
+    "au_map": {"name": "string", "description": "string", "entries!": {"*": {"*": "number"}}},
+    "joints": [{"name!": "string", "limits!": [["any"]]}],
+}
 
 PathArg = str | PathLike[str]
 
@@ -376,6 +392,8 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
                       f"{extras.get('version') if isinstance(extras, dict) else extras!r}; "
                       "the rig is rebuilt from the file alone")
         extras = None
+    if extras is not None:
+        _check_schema(extras, _EXTRAS, "extras.facer", f.error)
     U = UNITS_PER_METRE
     scene = _scene_nodes(f)
     world = {i: w for i, w, _ in scene}
@@ -1031,7 +1049,9 @@ def _load_facer(path, face: GltfFace, name: str | None):
         landmarks = {k: int(v) for k, v in x.get("landmarks", {}).items()}
         return Character(name or x.get("name") or face.name, mesh, morphs, skeleton, skin,
                          rig=rig, au_map=au_map, landmarks=landmarks)
-    except FormatError:
+    except FormatError as err:
+        if err.path is None:
+            raise fail(f"extras.facer: {err.message}") from None
         raise
     except (KeyError, TypeError, ValueError, AttributeError) as err:
         detail = f"missing {err}" if isinstance(err, KeyError) else str(err)
