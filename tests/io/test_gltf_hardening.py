@@ -69,8 +69,11 @@ def test_broken_facer_extras_are_located(tmp_path):
     doc = json.loads(path.read_text())
     del doc["extras"]["facer"]["rig"]
     path.write_text(json.dumps(doc))
-    with pytest.raises(FormatError, match=r"rig\.gltf: extras\.facer: expected facer's rig data "
-                                          r"\(version 1\), got a broken block \(missing 'rig'\)"):
+    with pytest.raises(FormatError, match=r"rig\.gltf: extras\.facer: expected a 'rig' field"):
+        load_gltf(path)
+    doc["extras"]["facer"]["rig"] = {"dofs": {"a": {"default": 0.5}}}   # not this face's rig
+    path.write_text(json.dumps(doc))
+    with pytest.raises(FormatError, match=r"rig\.gltf: extras\.facer: "):
         load_gltf(path)
 
 
