@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 import pytest
 from gltf_consumers import assert_valid, three_frames
-from test_gltf import Doc, add_node, write
+from test_gltf import Doc, write
 
 from facer.io.gltf import GltfWarning, load_gltf, read_gltf, write_glb
 

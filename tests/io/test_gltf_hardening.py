@@ -8,7 +8,6 @@ import json
 import random
 import warnings
 
-import numpy as np
 import pytest
 from test_gltf import good_doc, write
 

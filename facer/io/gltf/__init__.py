@@ -2,10 +2,14 @@
 animations, and facer's rig in ``extras``.
 
 - :mod:`~facer.io.gltf.container`: the JSON guard, the schema, GLB chunks, buffers, accessors;
-- :mod:`~facer.io.gltf.read`: :func:`read_gltf` (a :class:`GltfFace`), :func:`load_gltf`
-  (a :class:`~facer.character.Character`);
-- :mod:`~facer.io.gltf.animation`: :class:`WeightsAnimation` (a file's animation as facer
-  channels), clip sampling, curves as glTF samplers;
+- :mod:`~facer.io.gltf.read`: :func:`read_gltf`: meshes, parts, materials, textures, targets,
+  channels -> a :class:`GltfFace`;
+- :mod:`~facer.io.gltf.joints`: node hierarchies and skins -> a facer skeleton and skin;
+- :mod:`~facer.io.gltf.read_anim`: glTF animations -> facer channels;
+- :mod:`~facer.io.gltf.load`: :func:`load_gltf` -> a :class:`~facer.character.Character`
+  (a file facer wrote: the same character, from ``extras.facer``, :mod:`~.extras`);
+- :mod:`~facer.io.gltf.animation`: :class:`WeightsAnimation`, clip sampling, curves as glTF
+  samplers;
 - :mod:`~facer.io.gltf.write`: :func:`write_glb`, the one writer (``.glb`` and ``.gltf``).
 
 Units: glTF is in metres, facer in centimetres; both directions convert (x 100 in, x 0.01 out).
@@ -14,7 +18,8 @@ Units: glTF is in metres, facer in centimetres; both directions convert (x 100 i
 from facer.io.gltf.animation import (WeightsAnimation, clip_weights,
                                      weights_animation_from_samples)
 from facer.io.gltf.container import COMPONENT_TYPES, GltfWarning
-from facer.io.gltf.read import GltfFace, load_gltf, read_gltf, read_gltf_animations
+from facer.io.gltf.load import load_gltf
+from facer.io.gltf.read import GltfFace, read_gltf, read_gltf_animations
 from facer.io.gltf.write import METRES_PER_UNIT, write_glb, write_gltf
 
 __all__ = [

@@ -3,39 +3,21 @@
 
 from __future__ import annotations
 
-import math
 import warnings
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from os import PathLike
 
 import numpy as np
 
-from facer.errors import FormatError, UnknownNameError
+from facer.errors import FormatError
 from facer.io.gltf.animation import WeightsAnimation
 from facer.io.gltf.container import (FAN, STRIP, TRIANGLES, GltfFile, GltfWarning,
                                      _check_schema)
+from facer.io.gltf.extras import EXTRAS, EXTRAS_VERSION
+from facer.io.gltf.joints import UNITS_PER_METRE, _diag, bind_skins, build_rig, skeleton_of
+from facer.io.gltf.read_anim import read_animations
 
-__all__ = ["GltfFace", "read_gltf", "load_gltf", "read_gltf_animations", "euler_continuous",
-           "UNITS_PER_METRE"]
-
-#: facer centimetres per glTF metre.
-UNITS_PER_METRE = 100.0
-
-# the fields of extras.facer (version 1) the loader reads, in the container's schema terms
-_EXTRAS = {
-    "version!": "int", "name": "string", "unit": "string", "generator": "string",
-    "rig!": {"dofs!": {"*": {"default": "number", "min": "number", "max": "number",
-                             "kind": "string"}}, "groups": {"*": {"*": "number"}},
-             "expressions": ["string"], "morphs": {"*": "string"}, "joints": {"*": "string"}},
-    "targets!": ["string"],
-    "inbetweens": [{"target!": "string", "weight!": "number", "shape!": "string"}],
-    "combinations": [{"name!": "string", "drivers!": ["string"], "mode!": "string"}],
-    "channels": {"*": "string"}, "parts": ["string"], "landmarks": {"*": "index"},
-    "materials": {"*": {"*": "any"}},
-    "au_map": {"name": "string", "description": "string", "entries!": {"*": {"*": "number"}}},
-    "joints": [{"name!": "string", "limits!": [["any"]]}],
-}
+__all__ = ["GltfFace", "read_gltf", "read_gltf_animations"]
 
 PathArg = str | PathLike[str]
 
@@ -178,162 +160,6 @@ def _target_names(mesh, m: int, count: int, f: GltfFile) -> list[str] | None:
     return list(names)
 
 
-def _diag(a: float) -> np.ndarray:
-    return np.diag([a, a, a, 1.0])
-
-
-def _rigid(world: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """``world`` (4, 4) = rigid · uniform scale: (rigid part (4, 4), scale), or None."""
-    lin = world[:3, :3]
-    det = np.linalg.det(lin)
-    if not det > 1e-300:
-        return None
-    s = det ** (1.0 / 3.0)
-    rot = lin / s
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-5):
-        return None
-    out = np.eye(4)
-    out[:3, :3] = rot
-    out[:3, 3] = world[:3, 3]
-    return out, float(s)
-
-
-def euler_continuous(rot: np.ndarray) -> np.ndarray:
-    """(T, 3, 3) rotations -> (T, 3) angles (x, y, z) with ``R = Rz · Ry · Rx``, each key the
-    solution nearest the previous one (both Euler solutions, every 2π turn), so a curve
-    through them has no flips."""
-    from scipy.spatial.transform import Rotation
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # gimbal lock: scipy warns, still exact
-        zyx = Rotation.from_matrix(rot).as_euler("ZYX")
-    a = zyx[:, ::-1]                                     # (x, y, z)
-    b = np.stack([a[:, 0] + np.pi, np.pi - a[:, 1], a[:, 2] + np.pi], axis=1)
-    out = np.empty_like(a)
-    prev = None
-    for t in range(len(a)):
-        best = None
-        for cand in (a[t], b[t]):
-            if prev is not None:
-                cand = cand - 2 * np.pi * np.round((cand - prev) / (2 * np.pi))
-            else:
-                cand = (cand + np.pi) % (2 * np.pi) - np.pi
-            cost = 0.0 if prev is None else float(np.abs(cand - prev).sum())
-            if prev is None and best is not None:
-                cost = float(np.abs(cand).sum()) - float(np.abs(best[1]).sum())
-            if best is None or cost < best[0]:
-                best = (cost, cand)
-        out[t] = prev = best[1]
-    return out
-
-
-def _joint_names(f: GltfFile, nodes: Sequence[int]) -> dict[int, str]:
-    names: dict[int, str] = {}
-    used: set[str] = set()
-    for i in nodes:
-        base = f.doc.nodes[i].name or f"node{i}"
-        name = base if base not in used else f"{base}_{i}"
-        while name in used:
-            name += "_"
-        used.add(name)
-        names[i] = name
-    return names
-
-
-@dataclass
-class _Rig:
-    """The skeleton facer builds from a file's skins and node animations."""
-
-    nodes: list[int | None]               # facer joint -> glTF node (None: the added root)
-    index: dict[int, int]                  # glTF node -> facer joint
-    names: list[str]
-    parents: list[int]
-    rigid: list[np.ndarray]                # (4, 4) rigid rest world, centimetres
-    scale: list[float]                     # uniform scale of the glTF world
-    prefix: list[np.ndarray]               # (3, 3): facer local rotation = prefix · node rotation
-    binds: list[np.ndarray | None]         # (4, 4) inverse binds, None until set
-
-
-def _build_rig(f: GltfFile, scene, candidates: set[int], instances, unused: list[str]):
-    """A :class:`_Rig` over ``candidates`` and their ancestors, or None (with the reason in
-    ``unused``) when the file's node hierarchy has no rigid form."""
-    world = {i: w for i, w, _ in scene}
-    parent = {i: p for i, _, p in scene}
-    joints = set()
-    for c in candidates:
-        while c is not None and c not in joints:
-            joints.add(c)
-            c = parent[c]
-    order = [i for i, _, _ in scene if i in joints]
-    if not order:
-        return None
-    rigid, scale = {}, {}
-    for i in order:
-        r = _rigid(world[i])
-        if r is None:
-            unused.append(f"the skeleton: nodes[{i}] {f.doc.nodes[i].name or ''!r} has a "
-                          "non-uniform or negative scale, which facer joints cannot carry; "
-                          "skins and node animations are not used, meshes sit at rest")
-            return None
-        rigid[i] = r[0].copy()
-        rigid[i][:3, 3] *= UNITS_PER_METRE
-        scale[i] = r[1]
-    roots = [i for i in order if parent[i] not in joints]
-
-    def joint_of(node):
-        while node is not None and node not in joints:
-            node = parent[node]
-        return node
-
-    needs_root = len(roots) > 1 or any(
-        f.doc.nodes[i].skin is None and joint_of(i) is None for i in instances)
-    names = _joint_names(f, order)
-    out = _Rig([], {}, [], [], [], [], [], [])
-    if needs_root:
-        root_name = "scene"
-        while root_name in names.values():
-            root_name += "_"
-        out.nodes.append(None)
-        out.names.append(root_name)
-        out.parents.append(-1)
-        out.rigid.append(np.eye(4))
-        out.scale.append(1.0)
-        out.prefix.append(np.eye(3))
-        out.binds.append(np.eye(4))
-    for i in order:
-        out.index[i] = len(out.nodes)
-        out.nodes.append(i)
-        out.names.append(names[i])
-        p = parent[i]
-        if p in joints:
-            out.parents.append(out.index[p])
-            out.prefix.append(np.eye(3))
-        else:
-            out.parents.append(0 if needs_root else -1)
-            # a root's rotation carries its ancestors' rotation
-            above = world[p] if p is not None else np.eye(4)
-            r = _rigid(above)
-            out.prefix.append(np.eye(3) if r is None else r[0][:3, :3])
-        out.rigid.append(rigid[i])
-        out.scale.append(scale[i])
-        out.binds.append(None)
-    return out
-
-
-def _skeleton(rig: _Rig):
-    from facer.skeleton import Joint, Skeleton
-
-    joints = []
-    pose = []
-    for j, name in enumerate(rig.names):
-        p = rig.parents[j]
-        local = rig.rigid[j] if p < 0 else np.linalg.inv(rig.rigid[p]) @ rig.rigid[j]
-        angles = euler_continuous(local[None, :3, :3])[0]
-        pose.append(angles)
-        joints.append(Joint(name, p, local[:3, 3], pose=angles))
-    return Skeleton(joints)
-
-
 def _image_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> np.ndarray | None:
     """(n, 3) sRGB 0..1 of base-colour texture ``tex_index`` at ``uv`` (facer's v-up), nearest
     texel, repeat wrapping; None (with a warning) when the image cannot be read."""
@@ -387,13 +213,13 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
     doc, raw = f.doc, f.raw
     unused: list[str] = []
     extras = raw.get("extras", {}).get("facer") if isinstance(raw.get("extras"), dict) else None
-    if extras is not None and (not isinstance(extras, dict) or extras.get("version") != 1):
+    if extras is not None and (not isinstance(extras, dict) or extras.get("version") != EXTRAS_VERSION):
         unused.append("extras.facer: expected version 1 of facer's rig data, got "
                       f"{extras.get('version') if isinstance(extras, dict) else extras!r}; "
                       "the rig is rebuilt from the file alone")
         extras = None
     if extras is not None:
-        _check_schema(extras, _EXTRAS, "extras.facer", f.error)
+        _check_schema(extras, EXTRAS, "extras.facer", f.error)
     U = UNITS_PER_METRE
     scene = _scene_nodes(f)
     world = {i: w for i, w, _ in scene}
@@ -446,42 +272,8 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
             t = ch.get("target", {})
             if t.get("path") == "rotation" and t.get("node") in world:
                 candidates.add(t["node"])
-    rig = _build_rig(f, scene, candidates, instances, unused) if candidates else None
-    skin_ok: dict[int, bool] = {}
-    if rig is not None:
-        for s in used_skins:
-            joints = skins[s]["joints"]
-            where = f"skins[{s}]"
-            if "inverseBindMatrices" in skins[s]:
-                m = f.accessor(skins[s]["inverseBindMatrices"], f"{where}.inverseBindMatrices")
-                if m.shape != (len(joints), 16):
-                    raise f.error(f"{where}.inverseBindMatrices: expected {len(joints)} MAT4, "
-                                  f"got {m.shape[0]} x {m.shape[1]} numbers")
-                ibm = m.reshape(-1, 4, 4).transpose(0, 2, 1)
-            else:
-                ibm = np.broadcast_to(np.eye(4), (len(joints), 4, 4))
-            binds = {}
-            for k, node in enumerate(joints):
-                fj = rig.index[node]
-                binds[fj] = _diag(U * rig.scale[fj]) @ ibm[k] @ _diag(1.0 / U)
-            clash = [fj for fj, bm in binds.items()
-                     if rig.binds[fj] is not None and not np.allclose(rig.binds[fj], bm,
-                                                                      atol=1e-6)]
-            if clash:
-                unused.append(f"{where}: its inverse bind matrices differ from another skin's "
-                              f"for joint {rig.names[clash[0]]!r}; meshes bound to it are "
-                              "placed unskinned at rest")
-                skin_ok[s] = False
-                continue
-            for fj, bm in binds.items():
-                rig.binds[fj] = bm
-            skin_ok[s] = True
-        for j, bm in enumerate(rig.binds):
-            if bm is None:
-                rig.binds[j] = np.linalg.inv(rig.rigid[j])
-    elif used_skins:
-        unused.append("skins: meshes are placed at their bind pose, unskinned"
-                      if candidates else "skins")
+    rig = build_rig(f, scene, candidates, instances, unused) if candidates else None
+    skin_ok = bind_skins(f, rig, skins, used_skins, bool(candidates), unused)
 
     # -- meshes ------------------------------------------------------------------------------
     points, normals, uvs, tris, tri_parts = [], [], [], [], []
@@ -789,12 +581,12 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
 
     skeleton = skin = None
     if rig is not None:
-        skeleton = _skeleton(rig)
+        skeleton = skeleton_of(rig)
         k = max(i[0].shape[1] for i in influences)
         jj = np.concatenate([np.pad(j, ((0, 0), (0, k - j.shape[1]))) for j, _ in influences])
         ww = np.concatenate([np.pad(w, ((0, 0), (0, k - w.shape[1]))) for _, w in influences])
         skin = Skin(jj, ww, np.array(rig.binds))
-    animations = _read_animations(f, mesh_names, instances, rig, extras, unused)
+    animations = read_animations(f, mesh_names, instances, rig, extras, unused)
     name = ""
     if doc.scenes:
         scene_i = doc.scene if isinstance(doc.scene, int) else 0
@@ -804,262 +596,8 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
                     tuple(unused), skeleton, skin, channels, extras, vertex_colors)
 
 
-def _sampler(f: GltfFile, anim, a_index: int, ch, where: str, width: int, what: str):
-    """(interpolation, times (K,), values (K, width) at the keys, in-tangents, out-tangents
-    (K, width) or None) of channel ``ch``'s sampler."""
-    if not isinstance(ch.sampler, int) or not 0 <= ch.sampler < len(anim.samplers):
-        raise f.error(f"{where}.sampler: {ch.sampler!r} out of range "
-                      f"({len(anim.samplers)} samplers)")
-    sampler = anim.samplers[ch.sampler]
-    swhere = f"animations[{a_index}].samplers[{ch.sampler}]"
-    interp = (sampler.interpolation or "LINEAR").upper()
-    if interp not in ("STEP", "LINEAR", "CUBICSPLINE"):
-        raise f.error(f"{swhere}.interpolation: expected STEP, LINEAR or CUBICSPLINE, "
-                      f"got {sampler.interpolation!r}")
-    times = f.accessor(sampler.input, f"{swhere}.input")
-    if times.shape[1] != 1:
-        raise f.error(f"{swhere}.input: expected SCALAR times")
-    times = times[:, 0].astype(np.float64)
-    if len(times) > 1 and (np.diff(times) <= 0).any():
-        k = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
-        raise f.error(f"{swhere}.input: expected strictly increasing times, got "
-                      f"{times[k]:g} after {times[k - 1]:g} (key {k})")
-    values = f.accessor(sampler.output, f"{swhere}.output")
-    k = len(times)
-    per_key = 3 * width if interp == "CUBICSPLINE" else width
-    if values.size != k * per_key:
-        three = " x 3 (in-tangent, value, out-tangent)" if interp == "CUBICSPLINE" else ""
-        raise f.error(f"{swhere}.output: expected {k * per_key // (4 if width == 4 else 1)} "
-                      f"{what} ({k} keys{f' x {width} targets' if width != 4 else ''}{three}), "
-                      f"got {values.shape[0]} x {values.shape[1]}")
-    values = values.reshape(-1).astype(np.float64)
-    if interp == "CUBICSPLINE":
-        v = values.reshape(k, 3, width)
-        return interp, times, v[:, 1], v[:, 0], v[:, 2]
-    return interp, times, values.reshape(k, width), None, None
-
-
-def _read_animations(f: GltfFile, mesh_names, instances, rig, extras, unused: list[str]):
-    """The file's animations as :class:`WeightsAnimation` objects (weights and joint DOFs)."""
-    from facer.channel import Channel
-
-    doc = f.doc
-    placed = set(instances)
-    derived = set()
-    if extras is not None:
-        derived = {ib.get("shape") for ib in extras.get("inbetweens", [])} | \
-            {c.get("name") for c in extras.get("combinations", [])}
-    out = []
-    for a_index, anim in enumerate(doc.animations):
-        channels: dict[str, Channel] = {}
-        kinds = set()
-        notes: list[str] = []
-        label = anim.name or f"animation{a_index}"
-        for c_index, ch in enumerate(anim.channels):
-            where = f"animations[{a_index}].channels[{c_index}]"
-            target = ch.target
-            path = target.path
-            node = target.node
-            if node is None:
-                notes.append(f"{where}: no target node ({path})")
-                continue
-            if not isinstance(node, int) or not 0 <= node < len(doc.nodes):
-                raise f.error(f"{where}.target.node: {node!r} out of range")
-            node_name = doc.nodes[node].name or f"node{node}"
-            if path == "weights":
-                if node not in placed or doc.nodes[node].mesh is None:
-                    notes.append(f"{where}: weights of node {node_name!r}, which has no mesh "
-                                 "in the scene")
-                    continue
-                names = mesh_names[doc.nodes[node].mesh]
-                if not names:
-                    continue
-                interp, times, vals, t_in, t_out = _sampler(f, anim, a_index, ch, where,
-                                                            len(names), "SCALAR weights")
-                kinds.add(interp)
-                for j, name in enumerate(names):
-                    if name in derived:
-                        continue
-                    if interp == "CUBICSPLINE":
-                        curve = (vals[:, j], t_in[:, j], t_out[:, j])
-                    else:
-                        rule = "step" if interp == "STEP" else "linear"
-                        curve = (vals[:, j], rule, rule)
-                    channel = Channel.from_arrays(times, curve[0], curve[1], curve[2],
-                                                  "constant", name=name)
-                    if name in channels:
-                        old = channels[name]
-                        if not (len(old) == len(channel) and np.allclose(old.times, channel.times)
-                                and np.allclose(old.values, channel.values)):
-                            warnings.warn(f"{f.path}: {where}: target {name!r} is animated by "
-                                          "more than one node with different curves; the first "
-                                          "is kept", GltfWarning, stacklevel=3)
-                        continue
-                    channels[name] = channel
-                if derived & set(names):
-                    note = ("weights of in-between and corrective targets: facer's rig "
-                            "recomputes them from their drivers")
-                    if note not in notes:
-                        notes.append(note)
-            elif path == "rotation":
-                if rig is None or node not in rig.index:
-                    notes.append(f"{where}: rotation of node {node_name!r}, which facer did "
-                                 "not make a joint (no skeleton could be built)")
-                    continue
-                j = rig.index[node]
-                interp, times, vals, _, _ = _sampler(f, anim, a_index, ch, where, 4,
-                                                "VEC4 rotations")
-                kinds.add(interp)
-                norms = np.linalg.norm(vals, axis=1)
-                if not (norms > 0).all():
-                    raise f.error(f"{where}: a rotation key is not a quaternion (zero length)")
-                from scipy.spatial.transform import Rotation
-
-                rot = rig.prefix[j] @ Rotation.from_quat(vals / norms[:, None]).as_matrix()
-                angles = euler_continuous(rot)
-                rule = "step" if interp == "STEP" else "linear"
-                if interp == "CUBICSPLINE":
-                    note = (f"{where}: CUBICSPLINE rotation tangents (keys kept, linear "
-                            "between them)")
-                    notes.append(note)
-                for a, axis in enumerate(("rx", "ry", "rz")):
-                    dof = f"{rig.names[j]}.{axis}"
-                    channels[dof] = Channel.from_arrays(times, angles[:, a], rule, rule,
-                                                        "constant", name=dof)
-            elif path == "translation":
-                # joint translation DOFs would take these keys: <joint>.tx|ty|tz
-                notes.append(f"{where}: translation of node {node_name!r}: facer joints have "
-                             "rotation DOFs only")
-            elif path == "scale":
-                notes.append(f"{where}: scale of node {node_name!r}: facer joints have no "
-                             "scale")
-            else:
-                notes.append(f"{where}: path {path!r} is not one facer plays")
-        for note in notes:
-            unused.append(f"animation {label!r}: {note}")
-        if channels or notes:
-            kind = kinds.pop() if len(kinds) == 1 else ("mixed" if kinds else "none")
-            out.append(WeightsAnimation(label, channels, kind, tuple(notes)))
-    return out
-
-
 def read_gltf_animations(path: PathArg) -> tuple[WeightsAnimation, ...]:
     """The animations of a glTF file (morph weights and joint rotations)."""
     return read_gltf(path).animations
 
 
-def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=None):
-    """A :class:`~facer.character.Character` from a glTF file.
-
-    A file facer wrote (``extras.facer``) comes back as the character it was: its rig (DOFs,
-    groups, expressions), in-betweens and correctives, per-vertex channels, AU map, landmarks,
-    skeleton limits and materials. Any other file: one morph DOF per target (named as the
-    target; default the file's default weight; range ``[min(0, default), max(1, default)]``),
-    the skeleton's joint DOFs ``<joint>.rx|ry|rz`` (unlimited, default the rest pose), and an
-    AU map when the targets carry ARKit names (:func:`facer.io.arkit.arkit_au_entries`).
-    ``face``: an already read :class:`GltfFace` of ``path``.
-    """
-    from facer.character import Character, Mesh
-    from facer.dof import DOF, DOFSet
-    from facer.io.arkit import arkit_au_entries
-    from facer.morph import Combination, InBetween, MorphSet, MorphTarget
-    from facer.rig import Rig
-
-    face = read_gltf(path, tol) if face is None else face
-    materials = {k: v for k, v in face.materials.items() if k in face.parts}
-    extras = face.extras
-    skeleton, skin = face.skeleton, face.skin
-    if extras is not None:
-        return _load_facer(path, face, name)
-    mesh = Mesh(face.points, face.normals, face.triangles, face.uv, face.parts, materials)
-    base_channels = {c: np.clip(v, 0.0, 1.0) for c, v in face.channels.items()}
-    morphs = MorphSet(face.points, face.normals, face.targets, base_channels)
-    dofs = [DOF(t.name, float(w), min(0.0, float(w)), max(1.0, float(w)), "morph")
-            for t, w in zip(face.targets, face.default_weights)]
-    joints = {}
-    if skeleton is not None:
-        dofs.extend(skeleton.dofs())
-        for joint in skeleton.names:
-            for a, axis in enumerate(("rx", "ry", "rz")):
-                joints[f"{joint}.{axis}"] = (joint, a)
-    rig = Rig(DOFSet(dofs), morph_bindings={t.name: t.name for t in face.targets},
-              joint_bindings=joints)
-    entries = arkit_au_entries(face.target_names)
-    au_map = None
-    if entries:
-        from facer.facs import AUMap
-
-        au_map = AUMap(entries, name="arkit52")
-    del Combination, InBetween, MorphTarget
-    return Character(name or face.name, mesh, morphs, skeleton, skin, rig=rig, au_map=au_map)
-
-
-def _load_facer(path, face: GltfFace, name: str | None):
-    """The character of a file facer wrote, from its ``extras.facer``."""
-    from facer.character import Character, Mesh
-    from facer.facs import AUMap
-    from facer.morph import Combination, InBetween, MorphSet, MorphTarget
-    from facer.rig import Rig
-    from facer.skeleton import Joint, Skeleton
-
-    x = face.extras
-    where = f"{path}: extras.facer"
-
-    def fail(message: str):
-        return FormatError(message, path)
-
-    try:
-        by_name = {t.name: t for t in face.targets}
-
-        def shape(shape_name: str) -> MorphTarget:
-            if shape_name in by_name:
-                return by_name[shape_name]
-            return MorphTarget(shape_name, np.zeros(0, np.int64), np.zeros((0, 3)))
-
-        targets = [shape(t) for t in x["targets"]]
-        inbetweens = [InBetween(ib["target"], float(ib["weight"]), shape(ib["shape"]))
-                      for ib in x.get("inbetweens", [])]
-        combos = [Combination(c["name"], tuple(c["drivers"]), shape(c["name"]), c["mode"])
-                  for c in x.get("combinations", [])]
-        materials = {k: dict(v) for k, v in x.get("materials", {}).items() if k in face.parts}
-        for part, entry in face.materials.items():
-            if part in face.parts and part not in materials and "color" in entry:
-                materials[part] = {"color": entry["color"]}
-        mesh = Mesh(face.points, face.normals, face.triangles, face.uv, face.parts, materials)
-        channel_names = list(x.get("channels", {}))
-        base_channels = {c: face.channels.get(c, np.zeros(len(face.points)))
-                         for c in channel_names}
-        morphs = MorphSet(face.points, face.normals, targets, base_channels, inbetweens, combos)
-        skeleton, skin = face.skeleton, face.skin
-        if skeleton is not None and "joints" in x:
-            limits = {j["name"]: np.array([[-np.inf if a is None else a,
-                                            np.inf if b is None else b]
-                                           for a, b in j["limits"]], dtype=np.float64)
-                      for j in x["joints"]}
-            skeleton = Skeleton([Joint(j.name, j.parent, j.offset,
-                                       limits.get(j.name, j.limits), j.pose)
-                                 for j in skeleton.joints])
-        # Rig.to_dict leaves out an empty expression list, which from_dict wants as a list
-        rig = Rig.from_dict({"expressions": [], **x["rig"]}, where)
-        au_map = None
-        if x.get("au_map"):
-            au = x["au_map"]
-            au_map = AUMap(au["entries"], name=au.get("name", ""),
-                           description=au.get("description", ""))
-        landmarks = {k: int(v) for k, v in x.get("landmarks", {}).items()}
-        return Character(name or x.get("name") or face.name, mesh, morphs, skeleton, skin,
-                         rig=rig, au_map=au_map, landmarks=landmarks)
-    except FormatError as err:
-        if err.path is None:
-            raise fail(f"extras.facer: {err.message}") from None
-        raise
-    except (KeyError, TypeError, ValueError, AttributeError) as err:
-        detail = f"missing {err}" if isinstance(err, KeyError) else str(err)
-        raise fail(f"extras.facer: expected facer's rig data (version 1), got a broken "
-                   f"block ({detail})") from None
-    except Exception as err:  # facer's own constructors: ShapeError, UnknownNameError, ...
-        from facer.errors import FacerError
-
-        if isinstance(err, FacerError):
-            raise fail(f"extras.facer: {err}") from None
-        raise

@@ -60,6 +60,7 @@ import numpy as np
 
 from facer.errors import FacerError, UnknownNameError
 from facer.io.gltf.animation import WeightsAnimation, clip_times, sampler_curves
+from facer.io.gltf.extras import EXTRAS_VERSION
 from facer.io.gltf.container import (ARRAY_BUFFER, CHUNK_BIN, CHUNK_JSON, COMPONENT_TYPES,
                                      ELEMENT_ARRAY_BUFFER, GLB_MAGIC, TRIANGLES, GltfWarning)
 
@@ -69,8 +70,6 @@ PathArg = str | PathLike[str]
 
 #: glTF metres per facer centimetre.
 METRES_PER_UNIT = 0.01
-#: Version of the ``extras.facer`` block.
-EXTRAS_VERSION = 1
 
 
 def channel_attribute(name: str) -> str:

@@ -1,0 +1,137 @@
+"""glTF files as facer characters: :func:`load_gltf`.
+
+A file facer wrote carries its rig in ``extras.facer`` (version 1, schema
+:data:`facer.io.gltf.extras.EXTRAS`, checked on read): the character comes back as it was. Any other file gets the rig its
+contents imply (see :func:`load_gltf`).
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+
+import numpy as np
+
+from facer.errors import FormatError
+from facer.io.gltf.read import GltfFace, read_gltf
+
+__all__ = ["load_gltf"]
+
+PathArg = str | PathLike[str]
+
+
+
+def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=None):
+    """A :class:`~facer.character.Character` from a glTF file.
+
+    A file facer wrote (``extras.facer``) comes back as the character it was: its rig (DOFs,
+    groups, expressions), in-betweens and correctives, per-vertex channels, AU map, landmarks,
+    skeleton limits and materials. Any other file: one morph DOF per target (named as the
+    target; default the file's default weight; range ``[min(0, default), max(1, default)]``),
+    the skeleton's joint DOFs ``<joint>.rx|ry|rz`` (unlimited, default the rest pose), and an
+    AU map when the targets carry ARKit names (:func:`facer.io.arkit.arkit_au_entries`).
+    ``face``: an already read :class:`GltfFace` of ``path``.
+    """
+    from facer.character import Character, Mesh
+    from facer.dof import DOF, DOFSet
+    from facer.io.arkit import arkit_au_entries
+    from facer.morph import Combination, InBetween, MorphSet, MorphTarget
+    from facer.rig import Rig
+
+    face = read_gltf(path, tol) if face is None else face
+    materials = {k: v for k, v in face.materials.items() if k in face.parts}
+    extras = face.extras
+    skeleton, skin = face.skeleton, face.skin
+    if extras is not None:
+        return _load_facer(path, face, name)
+    mesh = Mesh(face.points, face.normals, face.triangles, face.uv, face.parts, materials)
+    base_channels = {c: np.clip(v, 0.0, 1.0) for c, v in face.channels.items()}
+    morphs = MorphSet(face.points, face.normals, face.targets, base_channels)
+    dofs = [DOF(t.name, float(w), min(0.0, float(w)), max(1.0, float(w)), "morph")
+            for t, w in zip(face.targets, face.default_weights)]
+    joints = {}
+    if skeleton is not None:
+        dofs.extend(skeleton.dofs())
+        for joint in skeleton.names:
+            for a, axis in enumerate(("rx", "ry", "rz")):
+                joints[f"{joint}.{axis}"] = (joint, a)
+    rig = Rig(DOFSet(dofs), morph_bindings={t.name: t.name for t in face.targets},
+              joint_bindings=joints)
+    entries = arkit_au_entries(face.target_names)
+    au_map = None
+    if entries:
+        from facer.facs import AUMap
+
+        au_map = AUMap(entries, name="arkit52")
+    del Combination, InBetween, MorphTarget
+    return Character(name or face.name, mesh, morphs, skeleton, skin, rig=rig, au_map=au_map)
+
+
+def _load_facer(path, face: GltfFace, name: str | None):
+    """The character of a file facer wrote, from its ``extras.facer``."""
+    from facer.character import Character, Mesh
+    from facer.facs import AUMap
+    from facer.morph import Combination, InBetween, MorphSet, MorphTarget
+    from facer.rig import Rig
+    from facer.skeleton import Joint, Skeleton
+
+    x = face.extras
+    where = f"{path}: extras.facer"
+
+    def fail(message: str):
+        return FormatError(message, path)
+
+    try:
+        by_name = {t.name: t for t in face.targets}
+
+        def shape(shape_name: str) -> MorphTarget:
+            if shape_name in by_name:
+                return by_name[shape_name]
+            return MorphTarget(shape_name, np.zeros(0, np.int64), np.zeros((0, 3)))
+
+        targets = [shape(t) for t in x["targets"]]
+        inbetweens = [InBetween(ib["target"], float(ib["weight"]), shape(ib["shape"]))
+                      for ib in x.get("inbetweens", [])]
+        combos = [Combination(c["name"], tuple(c["drivers"]), shape(c["name"]), c["mode"])
+                  for c in x.get("combinations", [])]
+        materials = {k: dict(v) for k, v in x.get("materials", {}).items() if k in face.parts}
+        for part, entry in face.materials.items():
+            if part in face.parts and part not in materials and "color" in entry:
+                materials[part] = {"color": entry["color"]}
+        mesh = Mesh(face.points, face.normals, face.triangles, face.uv, face.parts, materials)
+        channel_names = list(x.get("channels", {}))
+        base_channels = {c: face.channels.get(c, np.zeros(len(face.points)))
+                         for c in channel_names}
+        morphs = MorphSet(face.points, face.normals, targets, base_channels, inbetweens, combos)
+        skeleton, skin = face.skeleton, face.skin
+        if skeleton is not None and "joints" in x:
+            limits = {j["name"]: np.array([[-np.inf if a is None else a,
+                                            np.inf if b is None else b]
+                                           for a, b in j["limits"]], dtype=np.float64)
+                      for j in x["joints"]}
+            skeleton = Skeleton([Joint(j.name, j.parent, j.offset,
+                                       limits.get(j.name, j.limits), j.pose)
+                                 for j in skeleton.joints])
+        # Rig.to_dict leaves out an empty expression list, which from_dict wants as a list
+        rig = Rig.from_dict({"expressions": [], **x["rig"]}, where)
+        au_map = None
+        if x.get("au_map"):
+            au = x["au_map"]
+            au_map = AUMap(au["entries"], name=au.get("name", ""),
+                           description=au.get("description", ""))
+        landmarks = {k: int(v) for k, v in x.get("landmarks", {}).items()}
+        return Character(name or x.get("name") or face.name, mesh, morphs, skeleton, skin,
+                         rig=rig, au_map=au_map, landmarks=landmarks)
+    except FormatError as err:
+        if err.path is None:
+            raise fail(f"extras.facer: {err.message}") from None
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError) as err:
+        detail = f"missing {err}" if isinstance(err, KeyError) else str(err)
+        raise fail(f"extras.facer: expected facer's rig data (version 1), got a broken "
+                   f"block ({detail})") from None
+    except Exception as err:  # facer's own constructors: ShapeError, UnknownNameError, ...
+        from facer.errors import FacerError
+
+        if isinstance(err, FacerError):
+            raise fail(f"extras.facer: {err}") from None
+        raise
