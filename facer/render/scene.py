@@ -174,6 +174,8 @@ class Scene:
         self.n_points = len(points)
         self._bind_points = points
         self._vertex_colors = None
+        if vertex_colors is None:
+            vertex_colors = _material_vertex_colors(mesh)
         if vertex_colors is not None:
             vc = np.asarray(vertex_colors)
             if vc.shape != (len(points), 3):
@@ -558,17 +560,21 @@ class Scene:
     # camera
 
     def _framing_points(self) -> np.ndarray:
-        """The bind-pose points the camera frames: the head down to just below the chin when
-        landmarks place the face (a neck is not the subject), else every point."""
+        """The points the camera frames: the face at its default DOF values (a shape moved by
+        its default weight, a skinned body in its rest pose), the head down to just below the
+        chin when landmarks place the face (a neck is not the subject), else every point."""
         from facer.render import creases
 
+        points = self._bind_points
+        if self.character is not None and hasattr(self.character, "evaluate"):
+            points = np.asarray(self.character.evaluate().points[0], dtype=np.float32)
         landmarks = getattr(self.character, "landmarks", None) or {}
-        frame = creases.face_frame(landmarks, self._bind_points) if landmarks else None
+        frame = creases.face_frame(landmarks, points) if landmarks else None
         if frame is None or "chin" not in landmarks:
-            return self._bind_points
-        b = frame.to_face(self._bind_points)[:, 1]
+            return points
+        b = frame.to_face(points)[:, 1]
         keep = b >= frame.anchors["chin"][1] - 0.3
-        return self._bind_points[keep] if keep.sum() >= 4 else self._bind_points
+        return points[keep] if keep.sum() >= 4 else points
 
     def set_camera(self, camera: str | Sequence[float]) -> None:
         """Aim the camera: a preset name or (azimuth, elevation) degrees; framed from bounds."""
@@ -838,6 +844,27 @@ def _cullable(tris: np.ndarray, points: np.ndarray, normals: np.ndarray) -> bool
         return False
     against = float(_against_normals(tris, points, normals).mean())
     return min(against, 1.0 - against) <= 0.005
+
+
+def _material_vertex_colors(mesh) -> np.ndarray | None:
+    """(n, 3) sRGB per vertex when a part's material carries ``vertex_colors`` (its
+    vertices' colours in ``Mesh.part_vertices`` order, e.g. a glTF base-colour texture
+    sampled), the other parts in their material colours; None when no part does."""
+    given = {p: m["vertex_colors"] for p, m in mesh.materials.items() if "vertex_colors" in m}
+    if not given:
+        return None
+    out = np.empty((mesh.n_vertices, 3))
+    for part in mesh.parts:
+        keys = {k: v for k, v in mesh.materials.get(part, {}).items() if k != "vertex_colors"}
+        out[mesh.part_vertices(part)] = shading.material_for(part, keys).color
+    for part, colors in given.items():
+        colors = np.asarray(colors, dtype=np.float64)
+        vid = mesh.part_vertices(part)
+        if colors.shape != (len(vid), 3):
+            raise ShapeError(f"material {part!r} vertex_colors: expected shape ({len(vid)}, 3), "
+                             f"got {colors.shape}")
+        out[vid] = np.clip(colors, 0.0, 1.0)
+    return out
 
 
 def render_mesh(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray | None = None,

@@ -43,6 +43,14 @@ def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=Non
     skeleton, skin = face.skeleton, face.skin
     if extras is not None:
         return _load_facer(path, face, name)
+    if face.vertex_colors is not None:  # base-colour textures, sampled at the vertices
+        for part, tri in face.parts.items():
+            vid = np.unique(face.triangles[tri])
+            rgb = face.vertex_colors[vid]
+            known = ~np.isnan(rgb).any(axis=1)
+            if known.any():
+                rgb = np.where(known[:, None], rgb, rgb[known].mean(axis=0))
+                materials[part] = {**materials.get(part, {}), "vertex_colors": rgb}
     mesh = Mesh(face.points, face.normals, face.triangles, face.uv, face.parts, materials)
     base_channels = {c: np.clip(v, 0.0, 1.0) for c, v in face.channels.items()}
     morphs = MorphSet(face.points, face.normals, face.targets, base_channels)
