@@ -51,13 +51,19 @@ class WeightsAnimation:
 
     def to_clip(self, fps: float = 30.0):
         """A :class:`~facer.clip.Clip` of DOF channels (the targets' morph DOFs, named as the
-        targets, as :func:`load_gltf` names them), range = the keys' span, at ``fps``."""
+        targets, as :func:`load_gltf` names them, and joint DOFs), range = the keys' span
+        (its end snapped to a whole frame within 1/1000 of one), at ``fps``."""
         from facer.clip import Clip, ClipChannel, target_kind
 
         channels = [ClipChannel(n if target_kind(n)[0] == "dof" else f"dof:{n}", c,
                                 f"animation {self.name!r}")
                     for n, c in self.channels.items()]
-        return Clip(channels, fps=fps, range=self.span, name=self.name)
+        t0, t1 = self.span
+        # key times come as float32: a span a hair short of whole frames keeps its last frame
+        frames = (t1 - t0) * fps
+        if abs(frames - round(frames)) < 1e-3:
+            t1 = t0 + round(frames) / fps
+        return Clip(channels, fps=fps, range=(t0, t1), name=self.name)
 
     def evaluate(self, t: np.ndarray | float, names: Sequence[str] | None = None) -> np.ndarray:
         """(T, C) weights at times ``t`` (T,) for ``names`` (default: the channels' order)."""
