@@ -56,6 +56,9 @@ def test_gltf_with_animations(tmp_path):
     source = load_face(obj_set(tmp_path / "kit"))
     path = tmp_path / "face.glb"
     write_glb(path, source, [WeightsAnimation("blink", {"jawOpen": Channel([(0, 0), (1, 1)])})])
+    from gltf_consumers import assert_valid
+
+    assert_valid(path)
     face = load_face(path)
     assert face.morphs.names == ("jawOpen", "mouthSmileLeft")
     anims = face_animations(path)

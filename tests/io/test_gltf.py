@@ -13,6 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gltf_consumers import assert_valid
+
 from facer.channel import Channel
 from facer.errors import FormatError, UnknownNameError
 from facer.io import gltf
@@ -439,6 +441,7 @@ def test_export_follows_the_spec_and_round_trips(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GltfWarning)  # channels and skeleton are not written
         write_glb(path, face, [WeightsAnimation("talk", curves)])
+    assert_valid(path)
     doc, blob = parse_glb(path)
     check_spec(doc, blob)
     assert doc["meshes"][0]["extras"]["targetNames"] == list(names)
@@ -470,6 +473,7 @@ def test_export_linear_and_step_when_exact(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GltfWarning)
         write_glb(tmp_path / "l.glb", face, {"lin": lin, "step": step})
+    assert_valid(tmp_path / "l.glb")
     doc, blob = parse_glb(tmp_path / "l.glb")
     check_spec(doc, blob)
     kinds = [anim["samplers"][0]["interpolation"] for anim in doc["animations"]]
@@ -489,6 +493,7 @@ def test_export_inexact_curves_are_sampled_with_a_warning(tmp_path):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         write_glb(tmp_path / "s.glb", face, {"mix": curves}, fps=30)
+    assert_valid(tmp_path / "s.glb")
     assert any("sampled at 30 fps" in str(w.message) for w in caught)
     doc, blob = parse_glb(tmp_path / "s.glb")
     check_spec(doc, blob)
@@ -503,6 +508,7 @@ def test_export_sparse_and_dense_targets_agree(tmp_path):
         warnings.simplefilter("ignore", GltfWarning)
         write_glb(tmp_path / "s.glb", face, sparse=True)
         write_glb(tmp_path / "d.glb", face, sparse=False)
+    assert_valid(tmp_path / "s.glb", tmp_path / "d.glb")
     ds, bs = parse_glb(tmp_path / "s.glb")
     dd, bd = parse_glb(tmp_path / "d.glb")
     check_spec(ds, bs)
@@ -597,6 +603,7 @@ def test_weights_animation_becomes_a_clip_and_a_clip_becomes_weights(tmp_path):
                                au_clip["AU26"].evaluate([0, 0.25, 0.5]))
     np.testing.assert_allclose(weights.channels["mouthSmileLeft"].values, 0)
     write_glb(tmp_path / "open.glb", face, [au_clip])
+    assert_valid(tmp_path / "open.glb")
     back = read_gltf(tmp_path / "open.glb").animations[0]
     assert back.name == "open" and back.interpolation == "LINEAR"
     np.testing.assert_allclose(back.channels["jawOpen"].evaluate([0.125, 0.375]),
