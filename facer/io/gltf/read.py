@@ -160,6 +160,14 @@ def _target_names(mesh, m: int, count: int, f: GltfFile) -> list[str] | None:
     return list(names)
 
 
+def _linear(rows: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``rows @ m.T`` for (n, 3) rows; a multiple of the identity (the usual case: a unit
+    scale) as one multiplication, several times faster than a 3-wide matmul."""
+    if np.array_equal(m, np.diag(np.full(3, m[0, 0]))):
+        return rows * m[0, 0]
+    return rows @ m.T
+
+
 def _image_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> np.ndarray | None:
     """(n, 3) sRGB 0..1 of base-colour texture ``tex_index`` at ``uv`` (facer's v-up), nearest
     texel, repeat wrapping; None (with a warning) when the image cannot be read."""
@@ -363,10 +371,10 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
                                 2, "values like POSITION")
                     uv = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
                     any_uv = True
-                world_pos = pos @ lin.T + xf[:3, 3]
+                world_pos = _linear(pos, lin) + xf[:3, 3]
                 scale_n = None
                 if nrm is not None:
-                    nw = nrm @ nrm_mat.T
+                    nw = _linear(nrm, nrm_mat)
                     scale_n = np.linalg.norm(nw, axis=1)
                     scale_n[scale_n < 1e-20] = 1.0
                     nrm = nw / scale_n[:, None]
@@ -424,7 +432,8 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
                     dp = np.zeros((n, 3))
                     if target.get("POSITION") is not None:
                         dp = f.rows(target["POSITION"], f"{twhere}.POSITION", n, 3,
-                                    "deltas like the primitive's POSITION") @ lin.T
+                                    "deltas like the primitive's POSITION")
+                        dp = _linear(dp, lin)
                     dn = None
                     if target.get("NORMAL") is not None:
                         if nrm is None:
@@ -432,7 +441,7 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
                                           "attribute for these deltas")
                         dn = f.rows(target["NORMAL"], f"{twhere}.NORMAL", n, 3,
                                     "deltas like the primitive's NORMAL")
-                        dn = (dn @ nrm_mat.T) / scale_n[:, None]
+                        dn = _linear(dn, nrm_mat) / scale_n[:, None]
                     dc = {}
                     for attr, acc in target.items():
                         if attr.startswith("_"):
