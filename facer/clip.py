@@ -340,8 +340,10 @@ class BoundClip:
 
     def _au_map(self, first: ClipChannel):
         if self.character.au_map is None:
-            raise ClipError(f"channel {first.target!r}: AU channels need a character with an "
-                            f"AU map; {self.character.name!r} has none", first.where)
+            from facer.facs import no_au_map_error
+
+            raise ClipError(f"channel {first.target!r}: "
+                            f"{no_au_map_error(self.character, 'AU channels need')}", first.where)
         return self.character.au_map
 
     def channel_values(self, times: np.ndarray | float) -> np.ndarray:

@@ -35,7 +35,8 @@ def face():
 def exported(face, tmp_path_factory):
     from facer.io.clips import load_clip
 
-    clips = [load_clip(f"clips/{n}.toml", face) for n in ("speech", "head_turn")]
+    clips = [load_clip(f"clips/{n}.toml", face)
+             for n in ("speech", "head_turn", "surprise_to_fear")]
     path = tmp_path_factory.mktemp("export") / "face.glb"
     write_glb(path, face, clips)
     return path, clips
@@ -45,11 +46,17 @@ def test_builtin_face_export_is_valid_and_plays_in_threejs_as_facer_evaluates(fa
     path, clips = exported
     assert_valid(path)
     rest = face.evaluate().points[0]
+    m = face.morphs
+    k, ni = len(m.targets), len(m.inbetweens)
+    active = np.zeros(2)  # the most an in-between and a corrective is on at the times compared
     for clip in clips:
         fps = clip.fps
         frames = int(round((clip.range[1] - clip.range[0]) * fps))
         times = clip.range[0] + np.array([0, frames // 5, frames // 2, 3 * frames // 4, frames]) / fps
-        ours = face.evaluate(clip.evaluate(times, face)).points
+        pose = clip.evaluate(times, face)
+        a = m.activations(face.rig.morph_weights(face.pose_values(pose), m.names))
+        active = np.maximum(active, [a[:, k:k + ni].max(), a[:, k + ni:].max()])
+        ours = face.evaluate(pose).points
         moved = np.linalg.norm(ours - rest, axis=2).max()
         assert moved > 1.0, (clip.name, moved)     # the clip moves the face by centimetres
         theirs = three_frames(path, clip.name, times)
@@ -58,6 +65,7 @@ def test_builtin_face_export_is_valid_and_plays_in_threejs_as_facer_evaluates(fa
             assert mesh["skinned"]
             err = np.linalg.norm(mesh["positions"] * CM - ours[i], axis=1).max()
             assert err < TOL_CM, (clip.name, t, err)
+    assert (active > 0.3).all(), active    # in-betweens and correctives are exercised
 
 
 def test_builtin_face_round_trips_to_the_same_character(face, exported):
