@@ -101,3 +101,18 @@ def test_framing_uses_the_default_weights(tmp_path):
     with Scene(face, camera="front", size=(64, 64), aa="none") as scene:
         framed = scene._framed
     assert framed[:, 1].max() > 50.0      # the top of the shape at its default weight (cm)
+
+
+def test_a_texture_too_large_is_not_decoded(tmp_path, monkeypatch):
+    import warnings
+
+    from facer.io.gltf import GltfWarning
+    from facer.io.gltf import read as gltf_read
+
+    monkeypatch.setattr(gltf_read, "MAX_TEXTURE_VALUES", 11)    # the 2x2 RGB image holds 12
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        face = read_gltf(write(tmp_path, robot_doc(), "robot.glb"))
+    assert face.vertex_colors is None
+    assert any(issubclass(w.category, GltfWarning) and "2x2x3" in str(w.message)
+               for w in caught), [str(w.message) for w in caught]

@@ -17,7 +17,10 @@ from facer.io.gltf.extras import EXTRAS, EXTRAS_VERSION
 from facer.io.gltf.joints import UNITS_PER_METRE, _diag, bind_skins, build_rig, skeleton_of
 from facer.io.gltf.read_anim import read_animations
 
-__all__ = ["GltfFace", "read_gltf", "read_gltf_animations"]
+__all__ = ["GltfFace", "read_gltf", "read_gltf_animations", "MAX_TEXTURE_VALUES"]
+
+#: Largest base-colour texture decoded (values: height x width x channels; 8192^2 RGBA).
+MAX_TEXTURE_VALUES = 8192 * 8192 * 4
 
 PathArg = str | PathLike[str]
 
@@ -190,6 +193,12 @@ def _image_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> np
             data = f.view_bytes(image["bufferView"], f"images[{source}]")
         else:
             data = f.uri_bytes(image.get("uri", ""), f"images[{source}]")
+        shape = iio.improps(data).shape        # the header: refuse a decompression bomb
+        if int(np.prod(shape, dtype=np.float64)) > MAX_TEXTURE_VALUES:
+            warnings.warn(f"{f.path}: images[{source}] is {'x'.join(map(str, shape))}: more "
+                          f"than {MAX_TEXTURE_VALUES} values, not decoded; the part keeps its "
+                          "colour", GltfWarning, stacklevel=3)
+            return None
         pixels = np.asarray(iio.imread(data))
     except FormatError:
         raise
