@@ -34,7 +34,7 @@ def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=Non
     from facer.character import Character, Mesh
     from facer.dof import DOF, DOFSet
     from facer.io.arkit import arkit_au_entries
-    from facer.morph import Combination, InBetween, MorphSet, MorphTarget
+    from facer.morph import MorphSet
     from facer.rig import Rig
 
     face = read_gltf(path, tol) if face is None else face
@@ -70,7 +70,6 @@ def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=Non
         from facer.facs import AUMap
 
         au_map = AUMap(entries, name="arkit52")
-    del Combination, InBetween, MorphTarget
     return Character(name or face.name, mesh, morphs, skeleton, skin, rig=rig, au_map=au_map)
 
 

@@ -66,13 +66,6 @@ class GltfFace:
 
 
 
-def _attr(obj, name: str):
-    """Attribute ``name`` of a pygltflib Attributes object or of a plain dict (targets)."""
-    if isinstance(obj, dict):
-        return obj.get(name)
-    return getattr(obj, name, None)
-
-
 def _node_local(node, where: str, f: GltfFile) -> np.ndarray:
     if node.matrix:
         m = np.asarray(node.matrix, dtype=np.float64)

@@ -194,6 +194,9 @@ def _palette(part: str, given: Mapping | None) -> dict:
     return out
 
 
+_DROP = object()
+
+
 def _json_safe(value):
     """Material settings that JSON can carry (paths as strings, arrays dropped)."""
     if isinstance(value, (str, bool, int, float)) or value is None:
@@ -206,10 +209,7 @@ def _json_safe(value):
     return _DROP
 
 
-_DROP = object()
-
-
-def _rig_extras(character, shapes, channel_attrs) -> dict:
+def _rig_extras(character, channel_attrs: dict[str, str]) -> dict:
     from facer import __version__
 
     mesh = character.mesh
@@ -246,9 +246,6 @@ def _rig_extras(character, shapes, channel_attrs) -> dict:
         extras["joints"] = [{"name": n, "limits": [[_finite_or_none(a), _finite_or_none(b)]
                                                    for a, b in sk.limits[j]]}
                             for j, n in enumerate(sk.names)]
-    for key in ("rig",):
-        # JSON has no infinity: unlimited ranges are left out by Rig.to_dict already
-        json.dumps(extras[key], allow_nan=False)
     return extras
 
 
@@ -526,7 +523,7 @@ def write_glb(path: PathArg, character, animations: Iterable = (), *, fps: float
         "accessors": b.accessors,
         "bufferViews": b.views,
         "buffers": [{"byteLength": len(b.blob)}],
-        "extras": {"facer": _rig_extras(character, shapes, channel_attrs)},
+        "extras": {"facer": _rig_extras(character, channel_attrs)},
     }
     if skins:
         doc["skins"] = skins
