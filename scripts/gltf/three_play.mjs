@@ -1,9 +1,9 @@
 // Play a glTF file's animation in three.js and print the world positions of every vertex.
 // Usage: node three_play.mjs FILE.glb ANIMATION TIME... > out.json
-// Prints {"meshes": [{"name", "positions": [[x, y, z] (metres) per vertex of TIME[0]], ...]}]}
-// as {"times": [...], "frames": [[mesh0 flat positions], ...] per time} with one entry per
-// mesh primitive (three.js makes one Mesh per primitive; primitives sharing accessors share
-// vertices, so the first mesh of each glTF mesh is enough).
+// Prints {"times": [...], "animations": [[name, duration]], "frames": [[{name, skinned,
+// positions: flat x y z (metres) per vertex}, ...] per time]}, one entry per mesh instance in
+// scene order (three.js makes one Mesh per primitive; primitives sharing accessors share
+// vertices, so the first of each instance is enough).
 import fs from "node:fs";
 import path from "node:path";
 import { fileURLToPath, pathToFileURL } from "node:url";
@@ -48,11 +48,15 @@ if (clip) {
   action.clampWhenFinished = true;
   action.play();
 }
+// one entry per mesh instance: the primitives of one glTF mesh share their vertices (and
+// their world matrix), instances of a mesh on several nodes do not share a world matrix
 const meshes = [];
 const seen = new Set();
+scene.updateMatrixWorld(true);
 scene.traverse((o) => {
-  if (o.isMesh && !seen.has(o.geometry.attributes.position)) {
-    seen.add(o.geometry.attributes.position);
+  const key = o.isMesh ? o.geometry.attributes.position.uuid + o.matrixWorld.elements.join(",") : null;
+  if (o.isMesh && !seen.has(key)) {
+    seen.add(key);
     meshes.push(o);
   }
 });

@@ -242,3 +242,94 @@ def test_exports_with_exact_curves_are_valid(tmp_path):
         warnings.simplefilter("ignore", GltfWarning)
         write_glb(tmp_path / "c.glb", rig, [WeightsAnimation("talk", curves)])
     assert_valid(tmp_path / "c.glb")
+
+
+def facecap_doc(keys=335, fps=30.0):
+    """A facecap-like file: a head with ARKit-named targets and two eyes, each a mesh under a
+    node the animation rotates (head turns, gaze), 30 fps keys; positions quantized
+    (KHR_mesh_quantization: normalized shorts)."""
+    doc = Doc()
+    doc.json["extensionsUsed"] = doc.json["extensionsRequired"] = ["KHR_mesh_quantization"]
+    g = np.linspace(-0.08, 0.08, 5)
+    head = np.array([[x, y, 0.1 - 4 * (x * x + y * y)] for y in g for x in g])
+    q = np.round(head / 0.1 * 32767).astype(np.int16)
+    tri = []
+    for r in range(4):
+        for c in range(4):
+            a = 5 * r + c
+            tri += [a, a + 1, a + 6, a, a + 6, a + 5]
+    jaw = np.zeros((25, 3), np.float32)
+    jaw[:10, 1] = -0.02
+    blink = np.zeros((25, 3), np.float32)
+    blink[17:20, 1] = -0.005
+    padded = np.zeros((25, 4), np.int16)       # 6-byte elements padded to 8 (alignment)
+    padded[:, :3] = q
+    view = doc.view(padded.tobytes(), stride=8)
+    pos = doc.acc(q, "VEC3", ctype=5122, normalized=True, view=view, count=25)
+    doc.json["accessors"][pos].update(min=q.min(0).tolist(), max=q.max(0).tolist())
+    doc.json["meshes"].append({"name": "head", "primitives": [{
+        "attributes": {"POSITION": pos},
+        "indices": doc.acc(np.array(tri, np.uint16), "SCALAR", 5123),
+        "targets": [{"POSITION": doc.acc(jaw, "VEC3", bounds=True)},
+                    {"POSITION": doc.acc(blink, "VEC3", bounds=True)}]}],
+        "extras": {"targetNames": ["jawOpen", "eyeBlinkLeft"]}})
+    eye = np.array([[-0.01, -0.01, 0], [0.01, -0.01, 0], [0.01, 0.01, 0], [-0.01, 0.01, 0]],
+                   np.float32)
+    doc.json["meshes"].append({"name": "eye", "primitives": [{
+        "attributes": {"POSITION": doc.acc(eye, "VEC3", bounds=True)},
+        "indices": doc.acc(np.array([0, 1, 2, 0, 2, 3], np.uint16), "SCALAR", 5123)}]})
+    doc.json["nodes"] = [
+        {"name": "grp_transform", "children": [1, 2, 3]},
+        {"name": "mesh_head", "mesh": 0, "scale": [0.1, 0.1, 0.1]},
+        {"name": "grp_eyeLeft", "children": [4], "translation": [0.03, 0.03, 0.1]},
+        {"name": "grp_eyeRight", "children": [5], "translation": [-0.03, 0.03, 0.1]},
+        {"name": "mesh_eyeLeft", "mesh": 1, "translation": [0, 0, 0.01]},
+        {"name": "mesh_eyeRight", "mesh": 1, "translation": [0, 0, 0.01]},
+    ]
+    doc.json["scenes"][0]["nodes"] = [0]
+    t = np.arange(keys) / fps
+    turn = np.array([_quat([0, 1, 0], 0.5 * math.sin(x)) for x in t], np.float32)
+    gaze = np.array([_quat([1, 0.3, 0], 0.3 * math.sin(3 * x)) for x in t], np.float32)
+    w = np.column_stack([0.5 + 0.5 * np.sin(2 * t), (np.sin(5 * t) > 0.9)]).astype(np.float32)
+    inp = doc.acc(t.astype(np.float32).reshape(-1, 1), "SCALAR", bounds=True)
+    doc.json["animations"] = [{"name": "Key|Take 001|BaseAction", "samplers": [
+        {"input": inp, "output": doc.acc(turn, "VEC4")},
+        {"input": inp, "output": doc.acc(gaze, "VEC4")},
+        {"input": inp, "output": doc.acc(w.reshape(-1, 1), "SCALAR")}],
+        "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}},
+                     {"sampler": 1, "target": {"node": 2, "path": "rotation"}},
+                     {"sampler": 1, "target": {"node": 3, "path": "rotation"}},
+                     {"sampler": 2, "target": {"node": 1, "path": "weights"}}]}]
+    return doc
+
+
+def test_facecap_like_file_plays_its_head_turns_and_gaze(tmp_path):
+    from facer.io.faces import key_rate
+    from facer.player import Player
+
+    path = write(tmp_path, facecap_doc(), "facecap.glb")
+    assert_valid(path)
+    face = load_gltf(path)
+    assert face.skeleton.names == ("grp_transform", "grp_eyeLeft", "grp_eyeRight")
+    assert "AU26" in face.au_map.keys
+    (anim,) = read_gltf(path).animations
+    assert key_rate(anim) == 30.0
+    clip = anim.to_clip(key_rate(anim))
+    assert len(Player(face, clip)) == 335
+    times = np.array([0, 40, 101, 250, 334]) / 30.0
+    ours = face.evaluate(clip.evaluate(times, face)).points
+    theirs = three_frames(path, anim.name, times)
+    for i in range(len(times)):
+        three = np.concatenate([m["positions"] for m in theirs[i]]) * CM
+        assert np.abs(three - ours[i]).max() < TOL_CM, (times[i], np.abs(three - ours[i]).max())
+    rest = face.evaluate().points[0]
+    assert np.abs(ours - rest).max() > 1.0          # the head turns by centimetres
+
+
+def test_compressed_files_are_refused_by_name(tmp_path):
+    doc = facecap_doc(keys=3)
+    doc.json["extensionsUsed"] = doc.json["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    with pytest.raises(Exception) as err:
+        read_gltf(write(tmp_path, doc, "draco.glb"))
+    assert "KHR_draco_mesh_compression: facer does not decode it" in str(err.value)
+    assert "draco.glb" in str(err.value)

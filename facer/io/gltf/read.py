@@ -19,6 +19,9 @@ from facer.io.gltf.read_anim import read_animations
 
 __all__ = ["GltfFace", "read_gltf", "read_gltf_animations", "MAX_TEXTURE_VALUES"]
 
+#: Extensions facer reads: integer (normalized) vertex data is decoded as any accessor.
+READ_EXTENSIONS = frozenset({"KHR_mesh_quantization"})
+
 #: Largest base-colour texture decoded (values: height x width x channels; 8192^2 RGBA).
 MAX_TEXTURE_VALUES = 8192 * 8192 * 4
 
@@ -230,6 +233,17 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
         extras = None
     if extras is not None:
         _check_schema(extras, EXTRAS, "extras.facer", f.error)
+    required = raw.get("extensionsRequired") or []
+    if not isinstance(required, list) or not all(isinstance(e, str) for e in required):
+        raise f.error(f"extensionsRequired: expected an array of names, got {required!r:.60}")
+    missing = [e for e in required if e not in READ_EXTENSIONS]
+    if missing:
+        raise f.error(f"extensionsRequired: {', '.join(missing)}: facer does not decode it "
+                      f"(it reads {', '.join(sorted(READ_EXTENSIONS))}); decompress the file "
+                      "first, e.g. `npx @gltf-transform/cli copy IN OUT`")
+    for e in raw.get("extensionsUsed") or []:
+        if isinstance(e, str) and e not in READ_EXTENSIONS and e not in required:
+            unused.append(f"extension {e}: not read (optional in this file)")
     U = UNITS_PER_METRE
     scene = _scene_nodes(f)
     world = {i: w for i, w, _ in scene}
