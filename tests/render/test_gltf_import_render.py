@@ -107,9 +107,9 @@ def test_a_texture_too_large_is_not_decoded(tmp_path, monkeypatch):
     import warnings
 
     from facer.io.gltf import GltfWarning
-    from facer.io.gltf import read as gltf_read
+    from facer.io.gltf import textures
 
-    monkeypatch.setattr(gltf_read, "MAX_TEXTURE_VALUES", 11)    # the 2x2 RGB image holds 12
+    monkeypatch.setattr(textures, "MAX_TEXTURE_VALUES", 11)    # the 2x2 RGB image holds 12
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         face = read_gltf(write(tmp_path, robot_doc(), "robot.glb"))

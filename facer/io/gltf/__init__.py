@@ -5,6 +5,7 @@ animations, and facer's rig in ``extras``.
 - :mod:`~facer.io.gltf.read`: :func:`read_gltf`: meshes, parts, materials, textures, targets,
   channels -> a :class:`GltfFace`;
 - :mod:`~facer.io.gltf.joints`: node hierarchies and skins -> a facer skeleton and skin;
+- :mod:`~facer.io.gltf.textures`: base-colour textures sampled at the vertices;
 - :mod:`~facer.io.gltf.read_anim`: glTF animations -> facer channels;
 - :mod:`~facer.io.gltf.load`: :func:`load_gltf` -> a :class:`~facer.character.Character`
   (a file facer wrote: the same character, from ``extras.facer``, :mod:`~.extras`);

@@ -9,21 +9,18 @@ from os import PathLike
 
 import numpy as np
 
-from facer.errors import FormatError
 from facer.io.gltf.animation import WeightsAnimation
 from facer.io.gltf.container import (FAN, STRIP, TRIANGLES, GltfFile, GltfWarning,
                                      _check_schema)
 from facer.io.gltf.extras import EXTRAS, EXTRAS_VERSION
 from facer.io.gltf.joints import UNITS_PER_METRE, _diag, bind_skins, build_rig, skeleton_of
 from facer.io.gltf.read_anim import read_animations
+from facer.io.gltf.textures import texture_colors
 
-__all__ = ["GltfFace", "read_gltf", "read_gltf_animations", "MAX_TEXTURE_VALUES"]
+__all__ = ["GltfFace", "read_gltf", "read_gltf_animations", "READ_EXTENSIONS"]
 
 #: Extensions facer reads: integer (normalized) vertex data is decoded as any accessor.
 READ_EXTENSIONS = frozenset({"KHR_mesh_quantization"})
-
-#: Largest base-colour texture decoded (values: height x width x channels; 8192^2 RGBA).
-MAX_TEXTURE_VALUES = 8192 * 8192 * 4
 
 PathArg = str | PathLike[str]
 
@@ -165,51 +162,6 @@ def _linear(rows: np.ndarray, m: np.ndarray) -> np.ndarray:
     if np.array_equal(m, np.diag(np.full(3, m[0, 0]))):
         return rows * m[0, 0]
     return rows @ m.T
-
-
-def _image_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> np.ndarray | None:
-    """(n, 3) sRGB 0..1 of base-colour texture ``tex_index`` at ``uv`` (facer's v-up), nearest
-    texel, repeat wrapping; None (with a warning) when the image cannot be read."""
-    import imageio.v3 as iio
-
-    raw = f.raw
-    textures = raw.get("textures") or []
-    images = raw.get("images") or []
-    if not 0 <= tex_index < len(textures):
-        raise f.error(f"{where}.baseColorTexture.index: {tex_index} out of range "
-                      f"({len(textures)} textures)")
-    source = textures[tex_index].get("source")
-    if source is None or not 0 <= source < len(images):
-        warnings.warn(f"{f.path}: textures[{tex_index}] has no image facer reads; the part "
-                      "keeps its colour", GltfWarning, stacklevel=3)
-        return None
-    image = images[source]
-    try:
-        if "bufferView" in image:
-            data = f.view_bytes(image["bufferView"], f"images[{source}]")
-        else:
-            data = f.uri_bytes(image.get("uri", ""), f"images[{source}]")
-        shape = iio.improps(data).shape        # the header: refuse a decompression bomb
-        if int(np.prod(shape, dtype=np.float64)) > MAX_TEXTURE_VALUES:
-            warnings.warn(f"{f.path}: images[{source}] is {'x'.join(map(str, shape))}: more "
-                          f"than {MAX_TEXTURE_VALUES} values, not decoded; the part keeps its "
-                          "colour", GltfWarning, stacklevel=3)
-            return None
-        pixels = np.asarray(iio.imread(data))
-    except FormatError:
-        raise
-    except Exception as err:  # imageio raises assorted types on bad images
-        warnings.warn(f"{f.path}: images[{source}] could not be decoded ({err}); the part "
-                      "keeps its colour", GltfWarning, stacklevel=3)
-        return None
-    if pixels.ndim == 2:
-        pixels = np.repeat(pixels[:, :, None], 3, axis=2)
-    rgb = pixels[..., :3].astype(np.float64)
-    rgb /= 65535.0 if pixels.dtype == np.uint16 else 255.0
-    h, w = rgb.shape[:2]
-    col = np.floor((uv[:, 0] % 1.0) * w).astype(np.int64).clip(0, w - 1)
-    row = np.floor(((1.0 - uv[:, 1]) % 1.0) * h).astype(np.int64).clip(0, h - 1)
-    return rgb[row, col]
 
 
 def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
@@ -530,7 +482,7 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
                 uv_all = chunk_uv[base]
                 if uv_all is not None:
                     local = vid - base
-                    rgb = _image_colors(f, tex, uv_all[local], f"materials[{prim.material}]")
+                    rgb = texture_colors(f, tex, uv_all[local], f"materials[{prim.material}]")
                     if rgb is not None:
                         rgb = rgb * np.asarray(materials[part]["texture_factor"])
                         textured[part] = textured.get(part, np.zeros((0, 4)))
