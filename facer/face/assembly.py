@@ -11,9 +11,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from facer.face import cornea as cornea_mod
 from facer.face import decals as decal_mod
+from facer.face import ears as ears_mod
 from facer.face import eyes as eyes_mod
 from facer.face import geometry as geo
+from facer.face import hair as hair_mod
 from facer.face import mouth as mouth_mod
 from facer.face.sculpt import LID_RADIUS
 
@@ -55,14 +58,20 @@ class FaceGeometry:
 
     def with_skin(self, skin_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(n, 3) points and normals of every vertex with the skin moved to ``skin_points``:
-        the decals follow, the other parts stay."""
+        the decals follow (those whose skin moved), the other parts stay."""
         points = self.points.copy()
         normals = self.normals.copy()
         ns = self.n_skin
         points[:ns] = skin_points
         normals[:ns] = self.skin_normals(skin_points)
+        # (normals are recomputed by the same function as the rest normals: unchanged where
+        # no vertex of the umbrella moved, bit for bit)
+        moved = np.any((points[:ns] != self.points[:ns]) | (normals[:ns] != self.normals[:ns]),
+                       axis=1)
         for decal, index in self.decals:
-            points[index], normals[index] = decal_mod.place(decal, points[:ns], normals[:ns])
+            if moved[decal.tri].any():
+                points[index], normals[index] = decal_mod.place(decal, points[:ns],
+                                                                normals[:ns])
         return points, normals
 
     def skin_normals(self, skin_points: np.ndarray) -> np.ndarray:
@@ -205,7 +214,7 @@ def assemble(resolution: int) -> FaceGeometry:
 
     skin_n = geo.vertex_normals(pts, skin.triangles, skin.weld)
     decals = []
-    for decal in _decals(pts, skin_n, skin, frame):
+    for decal in _decals(pts, skin_n, skin, frame) + [hair_mod.hair_decal(skin)]:
         p, nrm = decal_mod.place(decal, pts, skin_n)
         decals.append((decal, offset + np.arange(decal.n)))
         uv = (skin.uv[decal.tri] * decal.bary[:, :, None]).sum(axis=1)
@@ -214,6 +223,11 @@ def assemble(resolution: int) -> FaceGeometry:
     for eye in eyes_mod.EYES:
         p, nrm, tri, eye_parts = eyes_mod.eyeball_mesh(eye)
         add(f"eye_{eye.side}", p, nrm, tri, eye_parts)
+        p, nrm, tri = cornea_mod.cornea_mesh(eye)
+        add(f"eye_{eye.side}", p, nrm, tri, {"cornea": np.arange(tri.shape[0])})
+    for side in "LR":
+        p, nrm, tri = ears_mod.ear_mesh(side)
+        add(f"ear_{side}", p, nrm, tri, {"ears": np.arange(tri.shape[0])})
     for upper_row, name in ((True, "teeth_upper"), (False, "teeth_lower")):
         p, nrm, tri = mouth_mod.teeth_mesh(frame, upper_row)
         add(name, p, nrm, tri, {"teeth": np.arange(tri.shape[0])})
@@ -236,6 +250,19 @@ def assemble(resolution: int) -> FaceGeometry:
     )
 
 
+BROW_ROWS = 9
+BROW_HEIGHT = 0.3  # cm of tuft height per cm of the brow's width (at its middle row)
+
+
+def _brow_lift(xy: np.ndarray) -> np.ndarray:
+    """(rows * cols,) heights of the brow's tufts over the skin: a rounded ridge across the
+    brow (highest along its middle row, 0.03 cm at its edges), taller where it is wider."""
+    grid = xy.reshape(BROW_ROWS, -1, 2)
+    width = grid[-1, :, 1] - grid[0, :, 1]
+    s = np.linspace(-1.0, 1.0, BROW_ROWS)[:, None]
+    return (0.03 + BROW_HEIGHT * width[None, :] * np.sqrt(1.0 - s * s)).ravel()
+
+
 def _decals(points: np.ndarray, normals: np.ndarray, skin: geo.SkinSurface,
             frame: mouth_mod.MouthFrame) -> list[decal_mod.Decal]:
     """Eyebrows and the red of the lips, bound to the rest skin."""
@@ -243,14 +270,15 @@ def _decals(points: np.ndarray, normals: np.ndarray, skin: geo.SkinSurface,
     facing = (normals[tri][:, :, 2] > 0.2).all(axis=1)
     centroid = points[tri].mean(axis=1)
     out = []
-    xy, local = decal_mod.brow_outline()
+    xy, local = decal_mod.brow_outline(rows=BROW_ROWS)
+    lift = _brow_lift(xy)
     near_brow = facing & (np.abs(centroid[:, 0]) > 0.7) & (np.abs(centroid[:, 0]) < 5.6) & (
         centroid[:, 1] > 1.2) & (centroid[:, 1] < 4.2)
     for sign in (1.0, -1.0):
         cand = tri[near_brow & (np.sign(centroid[:, 0]) == sign)]
         t, b = decal_mod.bind_xy(points, cand, xy * np.array([sign, 1.0]))
-        out.append(decal_mod.Decal("brows", t, b, 0.03,
-                                   local if sign > 0 else local[:, [0, 2, 1]]))
+        out.append(decal_mod.Decal("brows", t, b, lift,
+                                   local if sign > 0 else local[:, [0, 2, 1]], shell=True))
     for eye in eyes_mod.EYES:
         name = f"eye_{eye.side}"
         upper, _ = skin.slit_vertices(name)

@@ -205,7 +205,7 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
     for side in "LR":
         idx[vp[f"eye_{side}"], 0] = J[f"eye_{side}"]
         w[vp[f"eye_{side}"], 0] = 1.0
-    for part, joint in (("teeth_upper", "head"), ("teeth_lower", "jaw"), ("gums_upper", "head"),
+    for part, joint in (("ear_L", "head"), ("ear_R", "head"), ("teeth_upper", "head"), ("teeth_lower", "jaw"), ("gums_upper", "head"),
                         ("gums_lower", "jaw"), ("tongue", "jaw")):
         idx[vp[part], 0] = J[joint]
         w[vp[part], 0] = 1.0
@@ -269,7 +269,7 @@ def _parts_and_landmarks(g: FaceGeometry):
     fr = g.mouth
     parts = {name: g.parts[name] for name in ("skin", "brows", "eyelashes", "lips", "sclera",
                                               "iris", "pupil", "teeth", "gums",
-                                              "tongue")}
+                                              "tongue", "cornea", "hair", "ears")}
     parts["mouth"] = np.concatenate([g.parts["mouth"], g.parts["mouth_interior"]])
 
     front = np.flatnonzero(p[:ns, 2] > 4.0)

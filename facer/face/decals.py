@@ -5,6 +5,11 @@ small distance h above it::
 
     p = b_i p_i + b_j p_j + b_k p_k + h n,     n = normalize(b_i n_i + b_j n_j + b_k n_k)
 
+``h`` is one height for the whole decal or one per vertex: a decal with a varying height is a
+shell with volume (the eyebrows' tufts, the scalp hair), and a ``shell`` decal takes its
+normals from its own triangles (area-weighted, like the skin's) instead of the skin's, so its
+slopes shade.
+
 The same rule gives the decal's shape in every morph target (from the target's skin positions
 and normals) and its skin weights (the blend of its triangle's), so a decal follows the skin
 through every action and joint. Its outline is drawn at its own resolution, so eyebrow and lip
@@ -28,15 +33,17 @@ __all__ = ["Decal", "bind_xy", "place", "brow_outline", "lip_outline", "lash_out
 @dataclass
 class Decal:
     """A decal: ``part`` (mesh part name), ``tri`` (k, 3) skin vertex indices of each vertex's
-    triangle, ``bary`` (k, 3) weights, ``lift`` (cm), ``triangles`` (m, 3) local indices,
-    ``offset`` (k, 3) or None: a fixed offset added in bind space (the mouth's lining)."""
+    triangle, ``bary`` (k, 3) weights, ``lift`` (cm; a number or (k,) per vertex),
+    ``triangles`` (m, 3) local indices, ``offset`` (k, 3) or None: a fixed offset added in
+    bind space (the mouth's lining); ``shell``: normals from the decal's own triangles."""
 
     part: str
     tri: np.ndarray
     bary: np.ndarray
-    lift: float
+    lift: float | np.ndarray
     triangles: np.ndarray
     offset: np.ndarray | None = None
+    shell: bool = False
 
     @property
     def n(self) -> int:
@@ -76,9 +83,13 @@ def place(decal: Decal, points: np.ndarray, normals: np.ndarray):
     p = (points[decal.tri] * b).sum(axis=1)
     n = (normals[decal.tri] * b).sum(axis=1)
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-    p = p + decal.lift * n
+    p = p + np.asarray(decal.lift, dtype=np.float64)[..., None] * n
     if decal.offset is not None:
         p = p + decal.offset
+    if decal.shell:
+        from facer.face.geometry import vertex_normals
+
+        n = vertex_normals(p, decal.triangles)
     return p, n
 
 

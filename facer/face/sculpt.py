@@ -76,12 +76,8 @@ def head_field(p: np.ndarray) -> np.ndarray:
     """The head-and-neck field. p : (n, 3) cm -> (n,) (negative inside)."""
     p = np.asarray(p, dtype=np.float64)
     q = _mirror(p)
-    y = q[:, 1]
 
-    # cranium: a long ellipsoid, its forehead flattened a little
-    skull = ellipsoid(p, (0.0, 3.3, -1.3), (7.15, 9.1, 9.8))
-    forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
-    d = smin(skull, forehead, 2.5)
+    d = _cranium(p, q)
 
     # face mass (maxilla and cheeks) and the jaw
     mid = ellipsoid(p, (0.0, -2.0, 2.6), (5.6, 5.0, 6.4))
@@ -146,16 +142,21 @@ def head_field(p: np.ndarray) -> np.ndarray:
     fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
     d = smax(d, -fold, 0.9)
 
-    # ears: flattened, tilted ellipsoids with a hollow (the concha)
-    ear_p = q - np.array([6.95, 0.0, -1.7])
-    c, s = np.cos(0.25), np.sin(0.25)
-    ear_q = np.stack([ear_p[:, 0], c * ear_p[:, 1] - s * ear_p[:, 2],
-                      s * ear_p[:, 1] + c * ear_p[:, 2]], axis=1)
-    ear = ellipsoid(ear_q, (0.25, 0.2, 0.0), (0.7, 3.0, 1.7))
-    concha = ellipsoid(ear_q, (0.95, -0.35, 0.25), (0.5, 1.1, 0.8))
-    ear = smax(ear, -concha, 0.4)
-    d = smin(d, ear, 0.7)
+    # (the ears are their own meshes: ears.py)
+    return _neck(p, q, d)
 
+
+def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The braincase. p : (n, 3) points, q : the same mirrored (|x|) -> (n,) field."""
+    # cranium: a long ellipsoid, its forehead flattened a little
+    skull = ellipsoid(p, (0.0, 3.3, -1.3), (7.15, 9.1, 9.8))
+    forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
+    return smin(skull, forehead, 2.5)
+
+
+def _neck(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The neck and throat joined to the head field ``d`` (n,); p, q as in :func:`_cranium`."""
+    y = p[:, 1]
     # neck, leaning slightly forward, and the cut at its base
     neck = capsule(p, (0.0, -3.0, -1.9), (0.0, -21.0, -0.4), 5.0, 5.4)
     neck = np.maximum(neck, -(y + 20.0))
@@ -164,5 +165,4 @@ def head_field(p: np.ndarray) -> np.ndarray:
     d = smin(d, larynx, 1.2)
     # under the chin: the soft tissue that rounds the angle between the chin and the throat
     submental = ellipsoid(p, (0.0, -12.0, 3.9), (2.3, 1.1, 1.6))
-    d = smin(d, submental, 1.6)
-    return d
+    return smin(d, submental, 1.6)
