@@ -104,7 +104,8 @@ def _target(name: str, g: FaceGeometry, d_skin: np.ndarray, channels=None) -> Mo
             full = np.zeros(g.points.shape[0])
             full[:ns] = values
             for decal, index in g.decals:
-                full[index] = (values[decal.tri] * decal.bary).sum(axis=1)
+                if decal.skin_channels:
+                    full[index] = (values[decal.tri] * decal.bary).sum(axis=1)
             dense_ch[cname] = full
     return MorphTarget.from_dense(name, g.points, points, g.normals, normals, dense_ch,
                                   tol=_TOL)

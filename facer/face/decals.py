@@ -35,7 +35,8 @@ class Decal:
     """A decal: ``part`` (mesh part name), ``tri`` (k, 3) skin vertex indices of each vertex's
     triangle, ``bary`` (k, 3) weights, ``lift`` (cm; a number or (k,) per vertex),
     ``triangles`` (m, 3) local indices, ``offset`` (k, 3) or None: a fixed offset added in
-    bind space (the mouth's lining); ``shell``: normals from the decal's own triangles."""
+    bind space (the mouth's lining); ``shell``: normals from the decal's own triangles;
+    ``skin_channels``: whether it carries the skin's channels (wrinkle, blush) under it."""
 
     part: str
     tri: np.ndarray
@@ -44,6 +45,7 @@ class Decal:
     triangles: np.ndarray
     offset: np.ndarray | None = None
     shell: bool = False
+    skin_channels: bool = True
 
     @property
     def n(self) -> int:

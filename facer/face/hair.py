@@ -152,4 +152,4 @@ def hair_decal(skin: geo.SkinSurface, columns: int = COLUMNS, rows: int = ROWS,
         a, b, c, d = idx[r, j], idx[r + 1, j], idx[r + 1, jn], idx[r, jn]
         faces += [np.stack([a, b, c], 1), np.stack([a, c, d], 1)]
     faces = np.concatenate(faces)
-    return decal_mod.Decal("hair", tri, bary, lift, faces, shell=True)
+    return decal_mod.Decal("hair", tri, bary, lift, faces, shell=True, skin_channels=False)

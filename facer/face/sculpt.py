@@ -115,7 +115,7 @@ def head_field(p: np.ndarray) -> np.ndarray:
     rho = _len((q - EYE_CENTRES[0]) / np.array([2.5, 2.1, 3.0]))
     w = 1.0 - np.clip((rho - 0.55) / 0.45, 0.0, 1.0)
     w = w * w * (3.0 - 2.0 * w)
-    d = d + w * (smin(lid, d + 0.6, 0.5) - d)
+    d = d + w * (smin(lid, d + 0.35, 0.9) - d)
     d = smin(d, lid, 0.6)
 
     # nose: bridge, tip, alae and the columella
@@ -147,11 +147,23 @@ def head_field(p: np.ndarray) -> np.ndarray:
 
 
 def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """The braincase. p : (n, 3) points, q : the same mirrored (|x|) -> (n,) field."""
-    # cranium: a long ellipsoid, its forehead flattened a little
-    skull = ellipsoid(p, (0.0, 3.3, -1.3), (7.15, 9.1, 9.8))
+    """The braincase. p : (n, 3) points, q : the same mirrored (|x|) -> (n,) field.
+
+    A vault (glabella to opisthocranion ~20 cm, vertex ~11.5 cm above the eyes), widened
+    over the parietal eminences (the head's greatest breadth, ~15 cm, above and behind the
+    ears), the occipital curve bulging behind and tucking in above the nape, and the
+    forehead: upright low down, curving back into the vault above the frontal eminences.
+    """
+    vault = ellipsoid(p, (0.0, 4.0, -1.9), (7.0, 8.45, 9.35))
+    parietal = ellipsoid(q, (3.4, 6.4, -3.9), (4.05, 4.6, 5.0))
+    d = smin(vault, parietal, 3.0)
+    occiput = ellipsoid(p, (0.0, 2.9, -7.4), (5.6, 5.3, 4.15))
+    d = smin(d, occiput, 2.6)
     forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
-    return smin(skull, forehead, 2.5)
+    d = smin(d, forehead, 2.5)
+    # the frontal eminences: the forehead's two soft domes
+    eminence = ellipsoid(q, (2.3, 6.3, 4.6), (2.6, 2.4, 3.4))
+    return smin(d, eminence, 2.0)
 
 
 def _neck(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:

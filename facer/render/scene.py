@@ -360,7 +360,7 @@ class Scene:
         prop.SetOpacity(mat.opacity)
         if cull:
             prop.BackfaceCullingOn()
-        _install_lighting(actor)
+        _install_lighting(actor, mat.wrap)
         p.colors = p.wrinkle = p.lut = p.crease = None
         p.blush_col = channel_index.get("blush") if mat.skin else None
         p.wrinkle_col = channel_index.get("wrinkle") if mat.skin and crease is not None \
@@ -747,30 +747,39 @@ class Scene:
 _LIGHTING = """
   {
   // three-point lighting, lights fixed to the camera (view space: camera at the origin
-  // looking down -z): key with a Phong highlight, fill and rim diffuse only
+  // looking down -z): key with a Phong highlight, fill and rim diffuse only; key and fill
+  // wrap round the terminator by lightWrap (light scattered under the skin)
   vec3 V = normalize(-vertexVC.xyz);
   vec3 N = normalVCVSOutput;
-  float kd = max(dot(N, keyDir), 0.0);
-  vec3 diffuse = kd * keyColor + max(dot(N, fillDir), 0.0) * fillColor
+  float nl = dot(N, keyDir);
+  float kd = max(nl + lightWrap, 0.0) / (1.0 + lightWrap);
+  vec3 diffuse = kd * keyColor
+               + max(dot(N, fillDir) + lightWrap, 0.0) / (1.0 + lightWrap) * fillColor
                + max(dot(N, rimDir), 0.0) * rimColor;
-  vec3 specular = kd > 0.0
+  vec3 specular = nl > 0.0
       ? pow(max(dot(reflect(-keyDir, N), V), 0.0), specularPower) * keyColor : vec3(0.0);
-  fragOutput0 = vec4(ambientColor + diffuse * diffuseColor + specular * specularColor,
-                     opacity);
+  vec3 highlight = specular * specularColor;
+  // a clear surface (the cornea) is as opaque as its highlight is bright
+  float alpha = clamp(opacity + max(highlight.r, max(highlight.g, highlight.b)), 0.0, 1.0);
+  fragOutput0 = vec4(ambientColor + diffuse * diffuseColor + highlight, alpha);
   }
 """
 
 
-def _install_lighting(actor) -> None:
+def _install_lighting(actor, wrap: float = 0.0) -> None:
     """Replace VTK's per-light loop by the three-point lighting of :data:`LIGHTS`.
 
     VTK would evaluate diffuse and a specular ``pow`` for every light per fragment; one
     specular lobe (the key's) costs a third of that on a software rasteriser and looks the
-    same, since fill and rim highlights are hardly visible on skin.
+    same, since fill and rim highlights are hardly visible on skin. ``wrap`` (the material's)
+    lets key and fill reach past the terminator, ``max(n.l + wrap, 0) / (1 + wrap)``: light
+    scattered under the skin keeps its hollows (the lid folds, the tear trough) from going
+    dark.
     """
     sp = actor.GetShaderProperty()
     sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, _LIGHTING, False)
     uniforms = sp.GetFragmentCustomUniforms()
+    uniforms.SetUniformf("lightWrap", float(wrap))
     for name, (pos, color, intensity) in zip(("key", "fill", "rim"), LIGHTS):
         d = np.asarray(pos, dtype=float)
         uniforms.SetUniform3f(f"{name}Dir", list(d / np.linalg.norm(d)))

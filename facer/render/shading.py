@@ -35,7 +35,8 @@ Material keys read from ``Mesh.materials[part]`` (all optional; defaults by part
     color | colour    sRGB as (r, g, b) in 0..1, (r, g, b) in 0..255, or "#rrggbb"
     ambient, diffuse, specular            0..1 Phong coefficients
     specular_power    Phong exponent; or roughness (0..1) -> power = 2 / roughness**2 - 2
-    opacity           0..1
+    opacity           0..1 (a clear part's highlight is drawn opaque: the cornea's glint)
+    wrap              0..1 diffuse light wrapping past the terminator (skin: subsurface light)
     shading           "skin" (blush + wrinkles applied) or "plain"
     blush_color, blush_strength, wrinkle_depth, wrinkle_bump (cm), wrinkle_map
 """
@@ -74,6 +75,7 @@ SKIN_PARTS = frozenset({"skin", "face", "head", "lips", "ears", "neck", "body", 
 # Skin: a light-medium tone, CIELAB about (67, 15, 21). Vascular red: oxygenated blood seen
 # through the epidermis, CIELAB about (42, 53, 32).
 SKIN_RGB = (0.80, 0.60, 0.50)
+SKIN_WRAP = 0.35
 BLUSH_RGB = (0.72, 0.20, 0.20)
 
 
@@ -87,6 +89,7 @@ class Material:
     specular: float = 0.2
     specular_power: float = 20.0
     opacity: float = 1.0
+    wrap: float = 0.0
     skin: bool = False
     blush_color: tuple[float, float, float] = BLUSH_RGB
     blush_strength: float = 0.6
@@ -97,19 +100,24 @@ class Material:
 
 #: Defaults per part name. Eyes have a glossy cornea (high specular); the mouth interior is dark.
 DEFAULT_MATERIALS: dict[str, Material] = {
-    "skin": Material(SKIN_RGB, specular=0.14, specular_power=18.0, skin=True),
-    "lips": Material((0.74, 0.42, 0.40), specular=0.25, specular_power=30.0, skin=True),
+    "skin": Material(SKIN_RGB, specular=0.14, specular_power=18.0, wrap=SKIN_WRAP, skin=True),
+    "lips": Material((0.74, 0.42, 0.40), specular=0.25, specular_power=30.0, wrap=SKIN_WRAP,
+                     skin=True),
     "sclera": Material((0.93, 0.91, 0.88), ambient=0.2, specular=0.6, specular_power=80.0),
     "iris": Material((0.33, 0.22, 0.13), specular=0.7, specular_power=90.0),
     "pupil": Material((0.02, 0.02, 0.02), specular=0.8, specular_power=100.0),
-    "cornea": Material((1.0, 1.0, 1.0), specular=0.9, specular_power=120.0, opacity=0.15),
+    # clear, its diffuse film faint; the key light's glint on it is the eye's moist highlight
+    "cornea": Material((1.0, 1.0, 1.0), ambient=0.0, diffuse=0.25, specular=1.0,
+                       specular_power=160.0, opacity=0.06),
     "teeth": Material((0.92, 0.89, 0.80), ambient=0.15, specular=0.35, specular_power=40.0),
     "gums": Material((0.78, 0.38, 0.38), specular=0.3, specular_power=30.0),
     "tongue": Material((0.72, 0.34, 0.34), specular=0.3, specular_power=30.0),
     "mouth": Material((0.30, 0.07, 0.07), ambient=0.05, specular=0.15, specular_power=20.0),
-    "brows": Material((0.22, 0.15, 0.10), specular=0.05),
+    "brows": Material((0.20, 0.14, 0.10), specular=0.06, specular_power=8.0, wrap=0.2),
     "eyelashes": Material((0.08, 0.06, 0.05), specular=0.05),
-    "hair": Material((0.22, 0.15, 0.10), specular=0.2, specular_power=10.0),
+    # short brown hair: matte, a broad soft sheen, light wrapping through its tips
+    "hair": Material((0.19, 0.13, 0.09), ambient=0.1, specular=0.12, specular_power=6.0,
+                     wrap=0.3),
 }
 for _name in SKIN_PARTS - DEFAULT_MATERIALS.keys():
     DEFAULT_MATERIALS[_name] = DEFAULT_MATERIALS["skin"]
@@ -157,7 +165,8 @@ def material_for(part: str, given: Mapping[str, object] | None = None) -> Materi
     for key in ("color", "colour"):
         if key in given:
             kw["color"] = parse_color(given[key], where)
-    for key in ("ambient", "diffuse", "specular", "opacity", "blush_strength", "wrinkle_depth"):
+    for key in ("ambient", "diffuse", "specular", "opacity", "wrap", "blush_strength",
+                "wrinkle_depth"):
         if key in given:
             kw[key] = _unit(given[key], key, where)
     if "wrinkle_bump" in given:
