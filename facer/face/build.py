@@ -176,6 +176,12 @@ def muscle_targets(g: FaceGeometry, ctx: Context, muscles=MUSCLES):
     return targets, inbetweens, combinations
 
 
+#: where the skin is the head's alone (y at the back, y under the chin; cm) and the length of
+#: the head / neck blend below that (cm)
+HEAD_TOP = (-4.8, -8.5)
+HEAD_BLEND = 11.0
+
+
 def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
     n, ns = g.points.shape[0], g.n_skin
     J = {name: i for i, name in enumerate(skeleton.names)}
@@ -188,13 +194,13 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
         x = np.clip(x, 0.0, 1.0)
         return x * x * (3.0 - 2.0 * x)
 
-    # the head / neck boundary runs from the base of the skull at the back (y ~ -7) down and
-    # forward to under the chin (y ~ -11.4), sloping over 6 cm of depth so that a nod blends
-    # smoothly along the underside of the jaw instead of folding it
+    # the head / neck blend starts at the base of the skull at the back and under the jaw in
+    # front (sloping over 6 cm of depth, so that a nod blends smoothly along the underside of
+    # the jaw instead of folding it) and runs HEAD_BLEND cm down the neck: a turn of the head
+    # twists the whole upper neck instead of shearing the skin under the jaw line
     front = s((z + 1.0) / 6.0)
-    centre = -7.0 - 4.4 * front
-    width = 4.0 - 0.4 * front
-    head = s(0.5 + (y - centre) / width)
+    top = HEAD_TOP[0] + (HEAD_TOP[1] - HEAD_TOP[0]) * front
+    head = s((y - (top - HEAD_BLEND)) / HEAD_BLEND)
     neck = s((y + 18.5) / 4.0)
     jaw = mouth_mod.jaw_weights(p, g.skin.side("mouth"), g.mouth)
     idx[:ns] = [J["root"], J["neck"], J["head"], J["jaw"]]
