@@ -48,9 +48,9 @@ OUT = np.array([1.0, 0.0, -0.16]) / np.hypot(1.0, 0.16)
 RIM = 0.17                      # cm: radius of the helix's roll
 MEDIAL = 1.3                    # cm: the medial side's run back into the head
 #: outline half-extents (cm): back, front, up, down
-BACK, FRONT, UP, DOWN = 1.62, 1.0, 3.25, 2.95
+BACK, FRONT, UP, DOWN = 1.72, 1.08, 3.25, 2.95
 LENGTH = UP + DOWN
-WIDTH = BACK + FRONT
+WIDTH = BACK + FRONT + RIM     # with the roll of the rim at the back
 
 ANTIHELIX = ((-0.2, -1.6), (-0.72, -1.05), (-0.98, -0.15), (-0.9, 0.75), (-0.62, 1.45),
              (-0.5, 2.1), (-0.2, 2.55))
@@ -113,7 +113,7 @@ def lateral_height(uv: np.ndarray, d: np.ndarray) -> np.ndarray:
                         ((-0.12, 2.0), (0.42, 0.36), 0.35)):    # triangular fossa
         w = _bowl(uv, c, r)
         h = h + w * (floor - h)
-    h = h + 0.16 * _ridge(uv, HELIX_CRUS, 0.14)
+    h = h + 0.13 * _ridge(uv, HELIX_CRUS, 0.22)
     # the tragus in front of the concha and the antitragus below it
     h = h + 0.5 * np.exp(-(((u - 0.88) / 0.3) ** 2 + ((v + 0.35) / 0.42) ** 2))
     h = h + 0.22 * np.exp(-(((u + 0.3) / 0.28) ** 2 + ((v + 1.52) / 0.24) ** 2))

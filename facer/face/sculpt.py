@@ -28,6 +28,9 @@ __all__ = ["head_field", "RAY_ORIGIN", "EYE_CENTRES", "EYE_RADIUS", "LID_RADIUS"
 #: Every skin vertex is where a ray from this point leaves the head.
 RAY_ORIGIN = np.array([0.0, -1.0, 0.0])
 
+#: The skin ends in a flat cut this low (cm), below the collarbones.
+NECK_BASE = -21.5
+
 #: Eyeball centres (left, right) and radii; the lids lie on a sphere of LID_RADIUS.
 EYE_CENTRES = np.array([[3.1, 1.0, 6.6], [-3.1, 1.0, 6.6]])
 EYE_RADIUS = 1.25
@@ -154,10 +157,10 @@ def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     ears), the occipital curve bulging behind and tucking in above the nape, and the
     forehead: upright low down, curving back into the vault above the frontal eminences.
     """
-    vault = ellipsoid(p, (0.0, 4.0, -1.9), (7.0, 8.45, 9.35))
+    vault = ellipsoid(p, (0.0, 4.0, -1.9), (7.0, 8.45, 9.2))
     parietal = ellipsoid(q, (3.4, 6.4, -3.9), (4.05, 4.6, 5.0))
     d = smin(vault, parietal, 3.0)
-    occiput = ellipsoid(p, (0.0, 2.9, -7.4), (5.6, 5.3, 4.15))
+    occiput = ellipsoid(p, (0.0, 2.9, -7.3), (5.6, 5.3, 3.85))
     d = smin(d, occiput, 2.6)
     forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
     d = smin(d, forehead, 2.5)
@@ -167,14 +170,24 @@ def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def _neck(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """The neck and throat joined to the head field ``d`` (n,); p, q as in :func:`_cranium`."""
+    """The neck down to the collarbones, joined to the head field ``d`` (n,); p, q as in
+    :func:`_cranium`.
+
+    A column leaning slightly forward; the sternocleidomastoids from behind the ears down to
+    the top of the breastbone; the inner ends of the collarbones;
+    the whole cut flat at ``y = NECK_BASE``. (The shoulders are not sculpted: seen from
+    :data:`RAY_ORIGIN` they lie behind the neck, which a ray-cast skin cannot show.)
+    """
     y = p[:, 1]
-    # neck, leaning slightly forward, and the cut at its base
     neck = capsule(p, (0.0, -3.0, -1.9), (0.0, -21.0, -0.4), 5.0, 5.4)
-    neck = np.maximum(neck, -(y + 20.0))
     d = smin(d, neck, 3.8)
+    scm = capsule(q, (4.9, -6.6, -2.6), (1.35, -17.6, 3.3), 1.0, 0.75)
+    d = smin(d, scm, 1.6)
+    clavicle = capsule(q, (1.7, -18.9, 4.05), (7.0, -19.6, 2.2), 0.5, 0.55)
+    d = smin(d, clavicle, 0.9)
     larynx = ellipsoid(p, (0.0, -13.4, 3.6), (0.9, 1.2, 0.9))
     d = smin(d, larynx, 1.2)
     # under the chin: the soft tissue that rounds the angle between the chin and the throat
     submental = ellipsoid(p, (0.0, -12.0, 3.9), (2.3, 1.1, 1.6))
-    return smin(d, submental, 1.6)
+    d = smin(d, submental, 1.6)
+    return np.maximum(d, -(y - NECK_BASE))
