@@ -13,9 +13,11 @@ lowerers antagonise through correctives too (:data:`BROW_ANTAGONISTS`): with the
 frontalis active, a share of their downward pull is held back.
 
 Skeleton: root (base of the neck) -> neck -> head -> jaw, eye_L, eye_R. Skin weights are
-smooth partitions: neck / root along the neck, head / neck below the skull, jaw / head from
-the mouth's lower gate (see ``mouth.jaw_weights``). Eyeballs follow their eye joints, the
-upper teeth and gums the head, the lower teeth, gums and tongue the jaw.
+smooth partitions: neck / root along the neck, head / neck from the base of the skull (under
+the jaw in front) :data:`HEAD_BLEND` cm down the neck, so a head turn twists the whole upper
+neck, jaw / head from the mouth's lower gate (see ``mouth.jaw_weights``). Eyeballs and corneas
+follow their eye joints, the ears, upper teeth and gums the head, the lower teeth, gums and
+tongue the jaw; decals (brows, lips, hair) blend the weights of the skin under them.
 
 Rig: one morph DOF per muscle target (0..1), ``blush`` (0..1, a face-wide flush), the joint
 DOFs ``<joint>.rx|ry|rz`` that move, and one control DOF per AU key (``AU12``, ``AU12L`` ...)
