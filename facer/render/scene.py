@@ -82,6 +82,8 @@ LIGHTS = (
     ((0.4, 1.2, -1.6), (1.0, 1.0, 1.0), 0.55),     # rim
 )
 BACKGROUND = ((0.10, 0.11, 0.13), (0.30, 0.32, 0.36))  # bottom, top
+STRAND_COUNT = 260    # hair streaks round the head
+STRAND_LENGTH = 9.0   # noise cells per radian from the crown down (long streaks)
 
 
 def parse_camera(spec: str | Sequence[float]) -> tuple[float, float]:
@@ -361,6 +363,11 @@ class Scene:
         if cull:
             prop.BackfaceCullingOn()
         _install_lighting(actor, mat.wrap)
+        if mat.strands > 0.0 and len(p.vid):
+            rel = points[p.vid] - points[p.vid].mean(axis=0)
+            h_arr, _ = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
+            poly.GetPointData().AddArray(h_arr)
+            _install_strands(actor, mapper, mat)
         p.colors = p.wrinkle = p.lut = p.crease = None
         p.blush_col = channel_index.get("blush") if mat.skin else None
         p.wrinkle_col = channel_index.get("wrinkle") if mat.skin and crease is not None \
@@ -784,6 +791,59 @@ def _install_lighting(actor, wrap: float = 0.0) -> None:
         d = np.asarray(pos, dtype=float)
         uniforms.SetUniform3f(f"{name}Dir", list(d / np.linalg.norm(d)))
         uniforms.SetUniform3f(f"{name}Color", list(np.asarray(color) * intensity))
+
+
+_STRAND_FUNCTIONS = """
+in vec3 hairPosVSOut;
+float strandHash(vec2 c) { return fract(sin(dot(c, vec2(127.1, 311.7))) * 43758.5453); }
+float strandNoise(vec2 s) {
+  vec2 i = floor(s);
+  vec2 f = fract(s);
+  f = f * f * (3.0 - 2.0 * f);
+  return mix(mix(strandHash(i), strandHash(i + vec2(1.0, 0.0)), f.x),
+             mix(strandHash(i + vec2(0.0, 1.0)), strandHash(i + vec2(1.0, 1.0)), f.x), f.y);
+}
+"""
+
+_STRAND_IMPL = """
+{
+  // strands run from the crown down (polar angle), side by side round the head (azimuth):
+  // value noise stretched along them, faded where a strand is smaller than a pixel
+  vec3 hq = hairPosVSOut;
+  vec2 hs = vec2(atan(hq.x, hq.z) * strandCount / 6.2831853,
+                 acos(clamp(hq.y / max(length(hq), 1e-6), -1.0, 1.0)) * strandLength);
+  float hn = 0.65 * strandNoise(hs) + 0.35 * strandNoise(hs * vec2(2.3, 1.9) + 17.0);
+  float hfade = clamp(1.6 - 1.2 * fwidth(hs.x), 0.0, 1.0);
+  float hk = 1.0 + strandDepth * hfade * (hn - 0.5) * 2.0;
+  diffuseColor *= hk;
+  ambientColor *= hk;
+  specularColor *= mix(1.0, 1.8 * hn, hfade);
+}
+"""
+
+
+def _install_strands(actor, mapper, mat) -> None:
+    """Hair strands on a part (material ``strands`` > 0): the colour and sheen vary along
+    thin streaks running down from the part's top, from its bind-pose positions (a static
+    vertex attribute), so they stay on the hair as it moves."""
+    from vtkmodules.vtkCommonDataModel import vtkDataObject
+
+    mapper.MapDataArrayToVertexAttribute("hairPosAttr", "hairPos",
+                                         vtkDataObject.FIELD_ASSOCIATION_POINTS, -1)
+    sp = actor.GetShaderProperty()
+    sp.AddVertexShaderReplacement(
+        "//VTK::TCoord::Dec", True,
+        "//VTK::TCoord::Dec\nin vec3 hairPosAttr;\nout vec3 hairPosVSOut;", False)
+    sp.AddVertexShaderReplacement(
+        "//VTK::TCoord::Impl", True, "//VTK::TCoord::Impl\nhairPosVSOut = hairPosAttr;", False)
+    sp.AddFragmentShaderReplacement("//VTK::TCoord::Dec", True,
+                                    "//VTK::TCoord::Dec\n" + _STRAND_FUNCTIONS, False)
+    sp.AddFragmentShaderReplacement("//VTK::Normal::Impl", True,
+                                    "//VTK::Normal::Impl\n" + _STRAND_IMPL, False)
+    uniforms = sp.GetFragmentCustomUniforms()
+    uniforms.SetUniformf("strandCount", float(STRAND_COUNT))
+    uniforms.SetUniformf("strandLength", float(STRAND_LENGTH))
+    uniforms.SetUniformf("strandDepth", float(mat.strands))
 
 
 def _against_normals(tris: np.ndarray, points: np.ndarray, normals: np.ndarray) -> np.ndarray:

@@ -37,6 +37,7 @@ Material keys read from ``Mesh.materials[part]`` (all optional; defaults by part
     specular_power    Phong exponent; or roughness (0..1) -> power = 2 / roughness**2 - 2
     opacity           0..1 (a clear part's highlight is drawn opaque: the cornea's glint)
     wrap              0..1 diffuse light wrapping past the terminator (skin: subsurface light)
+    strands           0..1 depth of hair streaks in colour and sheen (hair: 0.35)
     shading           "skin" (blush + wrinkles applied) or "plain"
     blush_color, blush_strength, wrinkle_depth, wrinkle_bump (cm), wrinkle_map
 """
@@ -90,6 +91,7 @@ class Material:
     specular_power: float = 20.0
     opacity: float = 1.0
     wrap: float = 0.0
+    strands: float = 0.0
     skin: bool = False
     blush_color: tuple[float, float, float] = BLUSH_RGB
     blush_strength: float = 0.6
@@ -117,7 +119,7 @@ DEFAULT_MATERIALS: dict[str, Material] = {
     "eyelashes": Material((0.08, 0.06, 0.05), specular=0.05),
     # short brown hair: matte, a broad soft sheen, light wrapping through its tips
     "hair": Material((0.19, 0.13, 0.09), ambient=0.1, specular=0.12, specular_power=6.0,
-                     wrap=0.3),
+                     wrap=0.3, strands=0.35),
 }
 for _name in SKIN_PARTS - DEFAULT_MATERIALS.keys():
     DEFAULT_MATERIALS[_name] = DEFAULT_MATERIALS["skin"]
@@ -165,8 +167,8 @@ def material_for(part: str, given: Mapping[str, object] | None = None) -> Materi
     for key in ("color", "colour"):
         if key in given:
             kw["color"] = parse_color(given[key], where)
-    for key in ("ambient", "diffuse", "specular", "opacity", "wrap", "blush_strength",
-                "wrinkle_depth"):
+    for key in ("ambient", "diffuse", "specular", "opacity", "wrap", "strands",
+                "blush_strength", "wrinkle_depth"):
         if key in given:
             kw[key] = _unit(given[key], key, where)
     if "wrinkle_bump" in given:

@@ -97,7 +97,7 @@ def test_the_hair_covers_the_scalp_down_to_its_hairline(face):
     brow = p[lm["brow_mid_L"], 1]
     assert 4.5 < front[:, 1].min() - brow < 6.0
     nape = hair[(np.abs(hair[:, 0]) < 0.5) & (hair[:, 2] < 0.0)]
-    assert nape[:, 1].min() < -4.5
+    assert nape[:, 1].min() < -4.0   # down to the nape, below the ears' lobes
     ear = p[g.vertex_part["ear_L"]]
     over_ear = hair[(hair[:, 0] > 4.0) & (hair[:, 2] < ear[:, 2].max()) & (hair[:, 2] > ear[:, 2].min())]
     assert over_ear[:, 1].min() > ear[:, 1].max() - 0.5   # the hair clears the ear

@@ -84,3 +84,28 @@ def test_wrap_is_a_material_key():
     assert shading.DEFAULT_MATERIALS["sclera"].wrap == 0.0
     with pytest.raises(FormatError, match="wrap"):
         shading.material_for("skin", {"wrap": 2.0})
+
+
+def test_the_hair_has_strands(image_and_scene, face):
+    """The hair is streaked: across the crown, neighbouring pixels differ in lightness at
+    least 1.3 times as much as on the same hair drawn without strands (320 px: the
+    finest streaks fade out below a pixel)."""
+    import dataclasses
+
+    from facer.character import Character
+
+    image, scene = image_and_scene
+    hair = face.mesh.points[face.mesh.part_vertices("hair")]
+    crown = hair[(hair[:, 2] > 2.0) & (np.abs(hair[:, 0]) < 2.5) & (hair[:, 1] > 9.5)]
+    px = _px(scene, crown)
+
+    def roughness(img):
+        L = lab(img)[..., 0]
+        return np.abs(L[px[:, 1], px[:, 0] + 1] - L[px[:, 1], px[:, 0]]).mean()
+
+    mesh = dataclasses.replace(face.mesh, materials={"hair": {"strands": 0.0}})
+    plain = Character(face.name, mesh, face.morphs, face.skeleton, face.skin, face.rig,
+                      face.au_map, face.landmarks)
+    with Scene(plain, size=(320, 320), aa="none") as sc:
+        flat = sc.render(plain.evaluate({}))
+    assert roughness(image) > 1.3 * roughness(flat)
