@@ -82,6 +82,7 @@ LIGHTS = (
     ((0.4, 1.2, -1.6), (1.0, 1.0, 1.0), 0.55),     # rim
 )
 BACKGROUND = ((0.10, 0.11, 0.13), (0.30, 0.32, 0.36))  # bottom, top
+DRAW_FIRST = ("hair", "brows")  # parts over other parts: drawn before them
 STRAND_COUNT = 260    # hair streaks round the head
 STRAND_LENGTH = 9.0   # noise cells per radian from the crown down (long streaks)
 
@@ -245,8 +246,11 @@ class Scene:
         self._parts: list[_Part] = []
         wrinkle_support = _channel_support(getattr(self.character, "morphs", None), "wrinkle",
                                            len(points))
-        for name, tri_index in parts.items():
-            tris = triangles[tri_index]
+        # parts that lie over others are drawn first, so the depth test drops the fragments
+        # they hide before those are shaded (the scalp under the hair)
+        order = sorted(parts, key=lambda name: name not in DRAW_FIRST)
+        for name in order:
+            tris = triangles[parts[name]]
             mat = shading.material_for(name, materials.get(name))
             crease = None
             if mat.skin and "wrinkle" in channel_index:
@@ -362,7 +366,7 @@ class Scene:
         prop.SetOpacity(mat.opacity)
         if cull:
             prop.BackfaceCullingOn()
-        _install_lighting(actor, mat.wrap)
+        _install_lighting(actor, mat.wrap, mat.glint_only)
         if mat.strands > 0.0 and len(p.vid):
             rel = points[p.vid] - points[p.vid].mean(axis=0)
             h_arr, _ = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
@@ -773,7 +777,13 @@ _LIGHTING = """
 """
 
 
-def _install_lighting(actor, wrap: float = 0.0) -> None:
+_OUTPUT = "  fragOutput0 = vec4(ambientColor + diffuse * diffuseColor + highlight, alpha);"
+_GLINT = """  float glint = max(highlight.r, max(highlight.g, highlight.b));
+  if (glint < 0.28) discard;
+  fragOutput0 = vec4(min(highlight * 1.15, vec3(1.0)), 1.0);"""
+
+
+def _install_lighting(actor, wrap: float = 0.0, glint_only: bool = False) -> None:
     """Replace VTK's per-light loop by the three-point lighting of :data:`LIGHTS`.
 
     VTK would evaluate diffuse and a specular ``pow`` for every light per fragment; one
@@ -781,10 +791,16 @@ def _install_lighting(actor, wrap: float = 0.0) -> None:
     same, since fill and rim highlights are hardly visible on skin. ``wrap`` (the material's)
     lets key and fill reach past the terminator, ``max(n.l + wrap, 0) / (1 + wrap)``: light
     scattered under the skin keeps its hollows (the lid folds, the tear trough) from going
-    dark.
+    dark. A ``glint_only`` part (the cornea) is drawn only where its highlight is bright, as
+    opaque highlight: a clear surface without a translucent pass (which would cost a
+    software rasteriser about a fifth of the frame), its other fragments discarded (only its
+    shader has a discard, so the other parts keep their early depth test).
     """
     sp = actor.GetShaderProperty()
-    sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, _LIGHTING, False)
+    code = _LIGHTING
+    if glint_only:
+        code = code.replace(_OUTPUT, _GLINT)
+    sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, code, False)
     uniforms = sp.GetFragmentCustomUniforms()
     uniforms.SetUniformf("lightWrap", float(wrap))
     for name, (pos, color, intensity) in zip(("key", "fill", "rim"), LIGHTS):

@@ -38,6 +38,7 @@ Material keys read from ``Mesh.materials[part]`` (all optional; defaults by part
     opacity           0..1 (a clear part's highlight is drawn opaque: the cornea's glint)
     wrap              0..1 diffuse light wrapping past the terminator (skin: subsurface light)
     strands           0..1 depth of hair streaks in colour and sheen (hair: 0.35)
+    glint_only        true: a clear part, drawn only where its highlight is bright (cornea)
     shading           "skin" (blush + wrinkles applied) or "plain"
     blush_color, blush_strength, wrinkle_depth, wrinkle_bump (cm), wrinkle_map
 """
@@ -92,6 +93,7 @@ class Material:
     opacity: float = 1.0
     wrap: float = 0.0
     strands: float = 0.0
+    glint_only: bool = False
     skin: bool = False
     blush_color: tuple[float, float, float] = BLUSH_RGB
     blush_strength: float = 0.6
@@ -108,9 +110,9 @@ DEFAULT_MATERIALS: dict[str, Material] = {
     "sclera": Material((0.93, 0.91, 0.88), ambient=0.2, specular=0.6, specular_power=80.0),
     "iris": Material((0.33, 0.22, 0.13), specular=0.7, specular_power=90.0),
     "pupil": Material((0.02, 0.02, 0.02), specular=0.8, specular_power=100.0),
-    # clear, its diffuse film faint; the key light's glint on it is the eye's moist highlight
-    "cornea": Material((1.0, 1.0, 1.0), ambient=0.0, diffuse=0.25, specular=1.0,
-                       specular_power=160.0, opacity=0.06),
+    # clear: only the key light's glint on it shows, the eye's moist highlight
+    "cornea": Material((1.0, 1.0, 1.0), ambient=0.0, diffuse=0.0, specular=1.0,
+                       specular_power=160.0, glint_only=True),
     "teeth": Material((0.92, 0.89, 0.80), ambient=0.15, specular=0.35, specular_power=40.0),
     "gums": Material((0.78, 0.38, 0.38), specular=0.3, specular_power=30.0),
     "tongue": Material((0.72, 0.34, 0.34), specular=0.3, specular_power=30.0),
@@ -185,6 +187,11 @@ def material_for(part: str, given: Mapping[str, object] | None = None) -> Materi
         if shading not in ("skin", "plain"):
             raise FormatError(f"shading: expected 'skin' or 'plain', got {shading!r}", where)
         kw["skin"] = shading == "skin"
+    if "glint_only" in given:
+        if not isinstance(given["glint_only"], bool):
+            raise FormatError(f"glint_only: expected true or false, got {given['glint_only']!r}",
+                              where)
+        kw["glint_only"] = given["glint_only"]
     if "wrinkle_map" in given:
         kw["wrinkle_map"] = given["wrinkle_map"]
     return dataclasses.replace(base, **kw)

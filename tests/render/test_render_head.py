@@ -36,7 +36,7 @@ def test_hair_ears_and_corneas_have_their_materials(image_and_scene, face):
     image, scene = image_and_scene
     parts = scene.parts
     assert parts["hair"] == shading.DEFAULT_MATERIALS["hair"]
-    assert parts["cornea"].opacity < 0.2 and parts["cornea"].specular_power > 100
+    assert parts["cornea"].glint_only and parts["cornea"].specular_power > 100
     assert parts["ears"].skin  # shaded as skin (and blushes with it)
     L = lab(image)[..., 0]
     # the hair over the forehead is dark against the skin below the hairline
@@ -84,6 +84,8 @@ def test_wrap_is_a_material_key():
     assert shading.DEFAULT_MATERIALS["sclera"].wrap == 0.0
     with pytest.raises(FormatError, match="wrap"):
         shading.material_for("skin", {"wrap": 2.0})
+    with pytest.raises(FormatError, match="glint_only"):
+        shading.material_for("cornea", {"glint_only": "yes"})
 
 
 def test_the_hair_has_strands(image_and_scene, face):
