@@ -227,8 +227,7 @@ def assemble(resolution: int) -> FaceGeometry:
         add(f"eye_{eye.side}", p, nrm, tri, eye_parts)
         p, nrm, tri = cornea_mod.cornea_mesh(eye)
         add(f"eye_{eye.side}", p, nrm, tri, {"cornea": np.arange(tri.shape[0])})
-    for side in "LR":
-        p, nrm, tri = ears_mod.ear_mesh(side)
+    for side, (p, nrm, tri) in ears_mod.ear_meshes().items():
         add(f"ear_{side}", p, nrm, tri, {"ears": np.arange(tri.shape[0])})
     for upper_row, name in ((True, "teeth_upper"), (False, "teeth_lower")):
         p, nrm, tri = mouth_mod.teeth_mesh(frame, upper_row)

@@ -39,7 +39,7 @@ import numpy as np
 from facer.face import geometry as geo
 from facer.face.sculpt import head_field
 
-__all__ = ["ear_mesh", "ear_surface", "CENTRE", "TILT", "OUT", "LENGTH", "WIDTH"]
+__all__ = ["ear_meshes", "ear_surface", "CENTRE", "TILT", "OUT", "LENGTH", "WIDTH"]
 
 #: (y, z) of the ear's middle in the plane of the head's side (cm)
 CENTRE = (-0.3, -2.05)
@@ -165,21 +165,20 @@ def _plane_to_world(uv: np.ndarray) -> np.ndarray:
     return np.stack([y, z], axis=1)
 
 
-def ear_mesh(side: str, field=head_field, **sizes):
-    """One ear ("L": +x, "R": -x) on the rest head: points (k, 3), normals (k, 3), triangles
-    (m, 3) wound like the normals (out of the lateral side)."""
+def ear_meshes(field=head_field, **sizes) -> dict:
+    """Both ears on the rest head: {"L" (+x), "R" (-x): (points (k, 3), normals (k, 3),
+    triangles (m, 3) wound like the normals, out of the lateral side)}. The head is
+    symmetric: the right ear is the left one mirrored."""
     uv, _, h, tri, n_lateral = ear_surface(**sizes)
     yz = _plane_to_world(uv)
     origins = np.stack([np.zeros(len(yz)), yz[:, 0], yz[:, 1]], axis=1)
     x = geo.raycast(origins, np.tile([1.0, 0.0, 0.0], (len(yz), 1)), field)
     p = np.stack([x, yz[:, 0], yz[:, 1]], axis=1) + h[:, None] * OUT
-    if side == "R":
-        p[:, 0] = -p[:, 0]
-    elif side != "L":
-        raise ValueError(f"ear_mesh: side must be 'L' or 'R', got {side!r}")
-    # orient: the lateral side's triangles face away from the head's midplane
+    # orient: the lateral side's triangles face away from the head's midplane (+x)
     fn = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
     lateral = (tri < n_lateral).all(axis=1)
-    if np.sum(fn[lateral, 0] * np.sign(p[tri[lateral, 0], 0])) < 0:
+    if fn[lateral, 0].sum() < 0:
         tri = tri[:, [0, 2, 1]]
-    return p, geo.vertex_normals(p, tri), tri
+    mirror = np.array([-1.0, 1.0, 1.0])
+    n = geo.vertex_normals(p, tri)
+    return {"L": (p, n, tri), "R": (p * mirror, n * mirror, tri[:, [0, 2, 1]].copy())}

@@ -16,7 +16,7 @@ Layout. The hair's grid is drawn in the skin's directions from
 (rows closer together toward the hairline, where the shell's edge is rounded). The hairline
 is given as the height ``y_h(|phi|)`` on the skin (:data:`HAIRLINE`: forehead, the temples'
 recession, the sideburn in front of the ear, the arc over the ear, down to the nape) and
-``theta_h`` is where each column's skin first drops below it.
+``theta_h`` is where each column of the skin's grid first drops below it.
 
 Height (cm)::
 
@@ -38,7 +38,7 @@ import numpy as np
 
 from facer.face import decals as decal_mod
 from facer.face import geometry as geo
-from facer.face.sculpt import RAY_ORIGIN, head_field
+from facer.face.sculpt import RAY_ORIGIN
 
 __all__ = ["HAIRLINE", "hair_decal", "hairline_theta", "hair_height"]
 
@@ -58,8 +58,6 @@ EDGE = 1.1      # cm over which the shell rounds down to the skin at the hairlin
 H0 = 0.03       # cm: the lift of the hair's edge over the skin
 COLUMNS = 144
 ROWS = 22
-_PROBE = 28     # samples per column when finding the hairline, then bisection steps
-_BISECT = 7
 
 
 def _periodic(table, phi_deg: np.ndarray) -> np.ndarray:
@@ -67,27 +65,30 @@ def _periodic(table, phi_deg: np.ndarray) -> np.ndarray:
     return np.interp(np.abs((phi_deg + 180.0) % 360.0 - 180.0), a, v)
 
 
-def hairline_theta(phi: np.ndarray, origin=RAY_ORIGIN) -> tuple[np.ndarray, np.ndarray]:
-    """Polar angle of the hairline at each azimuth. phi : (c,) rad -> (theta_h (c,), mean
-    distance of the column's scalp from ``origin`` (c,) cm)."""
-    phi = np.asarray(phi, dtype=np.float64)
-    yh = _periodic(HAIRLINE, np.degrees(phi))
-    theta = np.linspace(0.0, 0.8 * np.pi, _PROBE)
-    t, f = np.meshgrid(theta, phi, indexing="ij")
-    r = geo.raycast(origin, geo.directions(t, f).reshape(-1, 3), head_field).reshape(t.shape)
-    below = origin[1] + r * np.cos(t) < yh[None, :]
+def hairline_theta(skin: geo.SkinSurface, phi: np.ndarray,
+                   origin=RAY_ORIGIN) -> tuple[np.ndarray, np.ndarray]:
+    """Polar angle of the hairline at each azimuth, read off the shot skin grid (each of its
+    columns crosses the hairline's height between two rows; linear between them, then
+    periodic-linear across columns). phi : (c,) rad -> (theta_h (c,), mean distance of the
+    column's scalp from ``origin`` (c,) cm)."""
+    grid = skin.grid
+    body = skin.points[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)[:, :-1]
+    cols = grid.phi[:-1]
+    y = body[..., 1]
+    yh = _periodic(HAIRLINE, np.degrees(cols))
+    below = y < yh[None, :]
     below[0] = False
-    k = np.maximum(np.argmax(below, axis=0), 1)  # the first sample under the hairline
-    lo, hi = theta[k - 1], theta[k]
-    for _ in range(_BISECT):
-        mid = 0.5 * (lo + hi)
-        rm = geo.raycast(origin, geo.directions(mid, phi), head_field)
-        under = origin[1] + rm * np.cos(mid) < yh
-        lo, hi = np.where(under, lo, mid), np.where(under, mid, hi)
-    theta_h = 0.5 * (lo + hi)
-    inside = theta[:, None] <= theta_h[None, :]
-    radius = (r * inside).sum(axis=0) / np.maximum(inside.sum(axis=0), 1)
-    return theta_h, radius
+    k = np.maximum(np.argmax(below, axis=0), 1)   # the first row under the hairline
+    j = np.arange(cols.size)
+    y0, y1 = y[k - 1, j], y[k, j]
+    w = np.clip((y0 - yh) / np.maximum(y0 - y1, 1e-9), 0.0, 1.0)
+    th = grid.theta[k - 1] + w * (grid.theta[k] - grid.theta[k - 1])
+    r = np.linalg.norm(body - np.asarray(origin, float), axis=2)
+    inside = grid.theta[:, None] <= th[None, :]
+    rad = (r * inside).sum(axis=0) / np.maximum(inside.sum(axis=0), 1)
+    phi = np.asarray(phi, dtype=np.float64)
+    period = 2.0 * np.pi
+    return (np.interp(phi, cols, th, period=period), np.interp(phi, cols, rad, period=period))
 
 
 def hair_height(s: np.ndarray, phi: np.ndarray, theta_h: np.ndarray,
@@ -131,7 +132,7 @@ def hair_decal(skin: geo.SkinSurface, columns: int = COLUMNS, rows: int = ROWS,
                origin=RAY_ORIGIN) -> decal_mod.Decal:
     """The scalp hair as a shell decal ("hair") over the rest skin ``skin``."""
     phi = np.linspace(-np.pi, np.pi, columns, endpoint=False)
-    theta_h, radius = hairline_theta(phi, origin)
+    theta_h, radius = hairline_theta(skin, phi, origin)
     sigma = np.linspace(0.0, 1.0, rows + 1)[1:]
     s = (1.0 - (1.0 - sigma) ** 1.5)[:, None]
     theta = s * theta_h[None, :]
