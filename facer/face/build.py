@@ -357,6 +357,7 @@ def eye_slit_vertices(face: Character, side: str) -> tuple[np.ndarray, np.ndarra
 
 
 def part_vertices(face: Character, name: str) -> np.ndarray:
-    """Vertex indices of a component: "eye_L", "eye_R", "teeth_upper", "teeth_lower",
-    "gums_upper", "gums_lower", "tongue", "mouth_interior", "brows", "lips"."""
+    """Vertex indices of a component: "eye_L", "eye_R" (eyeball and cornea), "ear_L", "ear_R",
+    "teeth_upper", "teeth_lower", "gums_upper", "gums_lower", "tongue", "mouth_interior",
+    "brows", "lips", "hair"."""
     return geometry_of(face).vertex_part[name]
