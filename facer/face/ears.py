@@ -25,9 +25,9 @@ edge hidden inside the skull). Heights on the lateral side are the sum of anatom
                                      from the outline; fading into the lobe)
       + antihelix(u, v)              a ridge parallel to the rim, forking at the top into
                                      the superior and inferior crura
-      + tragus, antitragus, crus     bumps in front of and below the concha, the helix root
-    then the hollows: the concha (cavum and cymba) and the triangular fossa pull h toward
-    their floors.
+      + tragus, antitragus           bumps in front of and below the concha
+    then the hollows: the concha (cavum and cymba, with the helix's root, its crus, left
+    standing between them) and the triangular fossa pull h toward their floors.
 
 The medial side descends from the rim to ``-0.8`` cm (inside the head) over ``MEDIAL`` cm.
 """
@@ -54,8 +54,8 @@ WIDTH = BACK + FRONT + RIM     # with the roll of the rim at the back
 
 ANTIHELIX = ((-0.2, -1.6), (-0.72, -1.05), (-0.98, -0.15), (-0.9, 0.75), (-0.62, 1.45),
              (-0.5, 2.1), (-0.2, 2.55))
+POLE = (0.2, -0.45)             # the centre of the cavum conchae
 INFERIOR_CRUS = ((-0.62, 1.45), (-0.05, 1.38), (0.55, 1.12))
-HELIX_CRUS = ((0.95, 0.62), (0.45, 0.4), (-0.05, 0.3))
 
 
 def _smooth(x):
@@ -102,37 +102,38 @@ def lateral_height(uv: np.ndarray, d: np.ndarray) -> np.ndarray:
     h = 0.12 + 0.62 * np.clip(FRONT - u, 0.0, None) + 0.16 * np.clip(v, 0.0, None)
     # the helix runs from its root over the top and down the back into the lobe
     lobe = _smooth((-v - 1.5) / 0.9)
-    front_low = _smooth((u - 0.35) / 0.35) * _smooth((0.9 - v) / 0.5)
+    front_low = _smooth((u - 0.2) / 0.55) * _smooth((1.1 - v) / 0.9)
     w_helix = (1.0 - lobe) * (1.0 - front_low)
     h = h + w_helix * (0.2 * np.exp(-(d / 0.32) ** 2) - 0.2 * np.exp(-((d - 0.62) / 0.2) ** 2))
     h = h + 0.1 * lobe * np.exp(-(d / 0.5) ** 2)
-    h = h + 0.26 * _ridge(uv, ANTIHELIX, 0.24) + 0.18 * _ridge(uv, INFERIOR_CRUS, 0.17)
+    h = h + 0.32 * _ridge(uv, ANTIHELIX, 0.26) + 0.2 * _ridge(uv, INFERIOR_CRUS, 0.19)
     # hollows: h eases toward each floor
-    for c, r, floor in (((0.2, -0.45), (0.78, 1.0), -0.05),     # cavum conchae
-                        ((0.2, 0.82), (0.62, 0.42), 0.05),      # cymba conchae
+    for c, r, floor in (((0.2, -0.45), (0.78, 1.0), 0.16),      # cavum conchae
+                        ((0.2, 0.82), (0.62, 0.42), 0.22),      # cymba conchae
                         ((-0.12, 2.0), (0.42, 0.36), 0.35)):    # triangular fossa
         w = _bowl(uv, c, r)
         h = h + w * (floor - h)
-    h = h + 0.13 * _ridge(uv, HELIX_CRUS, 0.22)
     # the tragus in front of the concha and the antitragus below it
     h = h + 0.5 * np.exp(-(((u - 0.88) / 0.3) ** 2 + ((v + 0.35) / 0.42) ** 2))
     h = h + 0.22 * np.exp(-(((u + 0.3) / 0.28) ** 2 + ((v + 1.52) / 0.24) ** 2))
     return h
 
 
-def ear_surface(columns: int = 56, lateral_rows: int = 18, rim_rows: int = 5,
+def ear_surface(columns: int = 64, lateral_rows: int = 20, rim_rows: int = 5,
                 medial_rows: int = 5):
     """The left ear's sheet in its plane: (uv (k, 2), d (k,), h (k,)) per vertex (the centre
     first, then rows x columns, row-major) and the (m, 3) triangles (not yet oriented)."""
     alpha = np.linspace(0.0, 2.0 * np.pi, columns, endpoint=False)
     edge = _outline(alpha)                          # (c, 2)
-    radius = np.linalg.norm(edge, axis=1)
+    # the grid's pole sits on the flat floor of the concha, away from every fold
+    pole = np.array(POLE)
+    radius = np.linalg.norm(edge - pole, axis=1)
     rho = np.linspace(0.0, 1.0, lateral_rows + 1)[1:] ** 0.8
-    uv_lat = rho[:, None, None] * edge[None]        # (r, c, 2)
+    uv_lat = pole + rho[:, None, None] * (edge - pole)[None]        # (r, c, 2)
     d_lat = (1.0 - rho)[:, None] * radius[None]
     h_lat = lateral_height(uv_lat.reshape(-1, 2), d_lat.ravel()).reshape(d_lat.shape)
     h1 = h_lat[-1]
-    out_dir = edge / radius[:, None]
+    out_dir = (edge - pole) / radius[:, None]
     tau = np.linspace(0.0, np.pi, rim_rows + 2)[1:]
     uv_rim = edge[None] + (RIM * np.sin(tau))[:, None, None] * out_dir[None]
     d_rim = np.broadcast_to(-RIM * np.sin(tau)[:, None], (tau.size, columns))
@@ -142,9 +143,9 @@ def ear_surface(columns: int = 56, lateral_rows: int = 18, rim_rows: int = 5,
     uv_med = edge[None] - depth[:, None, None] * out_dir[None]
     d_med = np.broadcast_to(depth[:, None], (t.size, columns))
     h_med = (h1 - 2.0 * RIM)[None] * (1.0 - t[:, None]) ** 1.5 - 0.8 * t[:, None] ** 1.2
-    uv = np.concatenate([np.zeros((1, 2)), np.concatenate([uv_lat, uv_rim, uv_med]).reshape(-1, 2)])
+    uv = np.concatenate([pole[None], np.concatenate([uv_lat, uv_rim, uv_med]).reshape(-1, 2)])
     d = np.concatenate([[float(radius.mean())], np.concatenate([d_lat, d_rim, d_med]).ravel()])
-    h = np.concatenate([lateral_height(np.zeros((1, 2)), d[:1]),
+    h = np.concatenate([lateral_height(pole[None], d[:1]),
                         np.concatenate([h_lat, h_rim, h_med]).ravel()])
     rows = lateral_rows + tau.size + t.size
     idx = 1 + np.arange(rows * columns).reshape(rows, columns)

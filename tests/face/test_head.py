@@ -79,7 +79,7 @@ def test_the_ear_has_its_folds():
     concha = h(0.2, -0.45, 1.2)
     tragus = h(0.88, -0.35, 0.2)
     assert rim > scapha + 0.1 and antihelix > concha + 0.3
-    assert concha < 0.1 and tragus > concha + 0.3
+    assert concha < 0.25 and tragus > concha + 0.3   # the concha: just over the head
     assert ears_mod.LENGTH == pytest.approx(6.2) and 2.8 < ears_mod.WIDTH < 3.6
 
 
