@@ -214,8 +214,9 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
     for side in "LR":
         idx[vp[f"eye_{side}"], 0] = J[f"eye_{side}"]
         w[vp[f"eye_{side}"], 0] = 1.0
-    for part, joint in (("ear_L", "head"), ("ear_R", "head"), ("teeth_upper", "head"), ("teeth_lower", "jaw"), ("gums_upper", "head"),
-                        ("gums_lower", "jaw"), ("tongue", "jaw")):
+    for part, joint in (("teeth_upper", "head"), ("teeth_lower", "jaw"), ("gums_upper", "head"),
+                        ("gums_lower", "jaw"), ("tongue", "jaw"), ("ear_L", "head"),
+                        ("ear_R", "head")):
         idx[vp[part], 0] = J[joint]
         w[vp[part], 0] = 1.0
     for decal, index in g.decals:

@@ -99,7 +99,8 @@ def test_the_hair_covers_the_scalp_down_to_its_hairline(face):
     nape = hair[(np.abs(hair[:, 0]) < 0.5) & (hair[:, 2] < 0.0)]
     assert nape[:, 1].min() < -4.0   # down to the nape, below the ears' lobes
     ear = p[g.vertex_part["ear_L"]]
-    over_ear = hair[(hair[:, 0] > 4.0) & (hair[:, 2] < ear[:, 2].max()) & (hair[:, 2] > ear[:, 2].min())]
+    over_ear = hair[(hair[:, 0] > 4.0) & (hair[:, 2] < ear[:, 2].max())
+                    & (hair[:, 2] > ear[:, 2].min())]
     assert over_ear[:, 1].min() > ear[:, 1].max() - 0.5   # the hair clears the ear
     # nothing on the face: in front of the ears, hair only above the brows (the sideburn)
     face_side = hair[hair[:, 2] > 3.0]
