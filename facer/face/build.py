@@ -13,9 +13,11 @@ lowerers antagonise through correctives too (:data:`BROW_ANTAGONISTS`): with the
 frontalis active, a share of their downward pull is held back.
 
 Skeleton: root (base of the neck) -> neck -> head -> jaw, eye_L, eye_R. Skin weights are
-smooth partitions: neck / root along the neck, head / neck below the skull, jaw / head from
-the mouth's lower gate (see ``mouth.jaw_weights``). Eyeballs follow their eye joints, the
-upper teeth and gums the head, the lower teeth, gums and tongue the jaw.
+smooth partitions: neck / root along the neck, head / neck from the base of the skull (under
+the jaw in front) :data:`HEAD_BLEND` cm down the neck, so a head turn twists the whole upper
+neck, jaw / head from the mouth's lower gate (see ``mouth.jaw_weights``). Eyeballs and corneas
+follow their eye joints, the ears, upper teeth and gums the head, the lower teeth, gums and
+tongue the jaw; decals (brows, lips, hair) blend the weights of the skin under them.
 
 Rig: one morph DOF per muscle target (0..1), ``blush`` (0..1, a face-wide flush), the joint
 DOFs ``<joint>.rx|ry|rz`` that move, the root's translation ``root.tx|ty|tz`` (±30 cm: the
@@ -107,7 +109,8 @@ def _target(name: str, g: FaceGeometry, d_skin: np.ndarray, channels=None) -> Mo
             full = np.zeros(g.points.shape[0])
             full[:ns] = values
             for decal, index in g.decals:
-                full[index] = (values[decal.tri] * decal.bary).sum(axis=1)
+                if decal.skin_channels:
+                    full[index] = (values[decal.tri] * decal.bary).sum(axis=1)
             dense_ch[cname] = full
     return MorphTarget.from_dense(name, g.points, points, g.normals, normals, dense_ch,
                                   tol=_TOL)
@@ -178,6 +181,12 @@ def muscle_targets(g: FaceGeometry, ctx: Context, muscles=MUSCLES):
     return targets, inbetweens, combinations
 
 
+#: where the skin is the head's alone (y at the back, y under the chin; cm) and the length of
+#: the head / neck blend below that (cm)
+HEAD_TOP = (-4.8, -8.5)
+HEAD_BLEND = 11.0
+
+
 def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
     n, ns = g.points.shape[0], g.n_skin
     J = {name: i for i, name in enumerate(skeleton.names)}
@@ -190,13 +199,13 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
         x = np.clip(x, 0.0, 1.0)
         return x * x * (3.0 - 2.0 * x)
 
-    # the head / neck boundary runs from the base of the skull at the back (y ~ -7) down and
-    # forward to under the chin (y ~ -11.4), sloping over 6 cm of depth so that a nod blends
-    # smoothly along the underside of the jaw instead of folding it
+    # the head / neck blend starts at the base of the skull at the back and under the jaw in
+    # front (sloping over 6 cm of depth, so that a nod blends smoothly along the underside of
+    # the jaw instead of folding it) and runs HEAD_BLEND cm down the neck: a turn of the head
+    # twists the whole upper neck instead of shearing the skin under the jaw line
     front = s((z + 1.0) / 6.0)
-    centre = -7.0 - 4.4 * front
-    width = 4.0 - 0.4 * front
-    head = s(0.5 + (y - centre) / width)
+    top = HEAD_TOP[0] + (HEAD_TOP[1] - HEAD_TOP[0]) * front
+    head = s((y - (top - HEAD_BLEND)) / HEAD_BLEND)
     neck = s((y + 18.5) / 4.0)
     jaw = mouth_mod.jaw_weights(p, g.skin.side("mouth"), g.mouth)
     idx[:ns] = [J["root"], J["neck"], J["head"], J["jaw"]]
@@ -209,7 +218,8 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
         idx[vp[f"eye_{side}"], 0] = J[f"eye_{side}"]
         w[vp[f"eye_{side}"], 0] = 1.0
     for part, joint in (("teeth_upper", "head"), ("teeth_lower", "jaw"), ("gums_upper", "head"),
-                        ("gums_lower", "jaw"), ("tongue", "jaw")):
+                        ("gums_lower", "jaw"), ("tongue", "jaw"), ("ear_L", "head"),
+                        ("ear_R", "head")):
         idx[vp[part], 0] = J[joint]
         w[vp[part], 0] = 1.0
     for decal, index in g.decals:
@@ -275,7 +285,7 @@ def _parts_and_landmarks(g: FaceGeometry):
     fr = g.mouth
     parts = {name: g.parts[name] for name in ("skin", "brows", "eyelashes", "lips", "sclera",
                                               "iris", "pupil", "teeth", "gums",
-                                              "tongue")}
+                                              "tongue", "cornea", "hair", "ears")}
     parts["mouth"] = np.concatenate([g.parts["mouth"], g.parts["mouth_interior"]])
 
     front = np.flatnonzero(p[:ns, 2] > 4.0)
@@ -354,6 +364,7 @@ def eye_slit_vertices(face: Character, side: str) -> tuple[np.ndarray, np.ndarra
 
 
 def part_vertices(face: Character, name: str) -> np.ndarray:
-    """Vertex indices of a component: "eye_L", "eye_R", "teeth_upper", "teeth_lower",
-    "gums_upper", "gums_lower", "tongue", "mouth_interior", "brows", "lips"."""
+    """Vertex indices of a component: "eye_L", "eye_R" (eyeball and cornea), "ear_L", "ear_R",
+    "teeth_upper", "teeth_lower", "gums_upper", "gums_lower", "tongue", "mouth_interior",
+    "brows", "lips", "hair"."""
     return geometry_of(face).vertex_part[name]

@@ -28,6 +28,9 @@ __all__ = ["head_field", "RAY_ORIGIN", "EYE_CENTRES", "EYE_RADIUS", "LID_RADIUS"
 #: Every skin vertex is where a ray from this point leaves the head.
 RAY_ORIGIN = np.array([0.0, -1.0, 0.0])
 
+#: The skin ends in a flat cut this low (cm), below the collarbones.
+NECK_BASE = -21.5
+
 #: Eyeball centres (left, right) and radii; the lids lie on a sphere of LID_RADIUS.
 EYE_CENTRES = np.array([[3.1, 1.0, 6.6], [-3.1, 1.0, 6.6]])
 EYE_RADIUS = 1.25
@@ -76,12 +79,8 @@ def head_field(p: np.ndarray) -> np.ndarray:
     """The head-and-neck field. p : (n, 3) cm -> (n,) (negative inside)."""
     p = np.asarray(p, dtype=np.float64)
     q = _mirror(p)
-    y = q[:, 1]
 
-    # cranium: a long ellipsoid, its forehead flattened a little
-    skull = ellipsoid(p, (0.0, 3.3, -1.3), (7.15, 9.1, 9.8))
-    forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
-    d = smin(skull, forehead, 2.5)
+    d = _cranium(p, q)
 
     # face mass (maxilla and cheeks) and the jaw
     mid = ellipsoid(p, (0.0, -2.0, 2.6), (5.6, 5.0, 6.4))
@@ -119,7 +118,7 @@ def head_field(p: np.ndarray) -> np.ndarray:
     rho = _len((q - EYE_CENTRES[0]) / np.array([2.5, 2.1, 3.0]))
     w = 1.0 - np.clip((rho - 0.55) / 0.45, 0.0, 1.0)
     w = w * w * (3.0 - 2.0 * w)
-    d = d + w * (smin(lid, d + 0.6, 0.5) - d)
+    d = d + w * (smin(lid, d + 0.35, 0.9) - d)
     d = smin(d, lid, 0.6)
 
     # nose: bridge, tip, alae and the columella
@@ -146,23 +145,49 @@ def head_field(p: np.ndarray) -> np.ndarray:
     fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
     d = smax(d, -fold, 0.9)
 
-    # ears: flattened, tilted ellipsoids with a hollow (the concha)
-    ear_p = q - np.array([6.95, 0.0, -1.7])
-    c, s = np.cos(0.25), np.sin(0.25)
-    ear_q = np.stack([ear_p[:, 0], c * ear_p[:, 1] - s * ear_p[:, 2],
-                      s * ear_p[:, 1] + c * ear_p[:, 2]], axis=1)
-    ear = ellipsoid(ear_q, (0.25, 0.2, 0.0), (0.7, 3.0, 1.7))
-    concha = ellipsoid(ear_q, (0.95, -0.35, 0.25), (0.5, 1.1, 0.8))
-    ear = smax(ear, -concha, 0.4)
-    d = smin(d, ear, 0.7)
+    # (the ears are their own meshes: ears.py)
+    return _neck(p, q, d)
 
-    # neck, leaning slightly forward, and the cut at its base
+
+def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The braincase. p : (n, 3) points, q : the same mirrored (|x|) -> (n,) field.
+
+    A vault (glabella to opisthocranion ~20 cm, vertex ~11.5 cm above the eyes), widened
+    over the parietal eminences (the head's greatest breadth, ~15 cm, above and behind the
+    ears), the occipital curve bulging behind and tucking in above the nape, and the
+    forehead: upright low down, curving back into the vault above the frontal eminences.
+    """
+    vault = ellipsoid(p, (0.0, 4.0, -1.9), (7.0, 8.45, 9.2))
+    parietal = ellipsoid(q, (3.4, 6.4, -3.9), (4.05, 4.6, 5.0))
+    d = smin(vault, parietal, 3.0)
+    occiput = ellipsoid(p, (0.0, 2.9, -7.3), (5.6, 5.3, 3.85))
+    d = smin(d, occiput, 2.6)
+    forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
+    d = smin(d, forehead, 2.5)
+    # the frontal eminences: the forehead's two soft domes
+    eminence = ellipsoid(q, (2.3, 6.3, 4.6), (2.6, 2.4, 3.4))
+    return smin(d, eminence, 2.0)
+
+
+def _neck(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The neck down to the collarbones, joined to the head field ``d`` (n,); p, q as in
+    :func:`_cranium`.
+
+    A column leaning slightly forward; the sternocleidomastoids from behind the ears down to
+    the top of the breastbone; the inner ends of the collarbones;
+    the whole cut flat at ``y = NECK_BASE``. (The shoulders are not sculpted: seen from
+    :data:`RAY_ORIGIN` they lie behind the neck, which a ray-cast skin cannot show.)
+    """
+    y = p[:, 1]
     neck = capsule(p, (0.0, -3.0, -1.9), (0.0, -21.0, -0.4), 5.0, 5.4)
-    neck = np.maximum(neck, -(y + 20.0))
     d = smin(d, neck, 3.8)
+    scm = capsule(q, (4.9, -6.6, -2.6), (1.35, -17.6, 3.3), 1.0, 0.75)
+    d = smin(d, scm, 1.6)
+    clavicle = capsule(q, (1.7, -18.9, 4.05), (7.0, -19.6, 2.2), 0.5, 0.55)
+    d = smin(d, clavicle, 0.9)
     larynx = ellipsoid(p, (0.0, -13.4, 3.6), (0.9, 1.2, 0.9))
     d = smin(d, larynx, 1.2)
     # under the chin: the soft tissue that rounds the angle between the chin and the throat
     submental = ellipsoid(p, (0.0, -12.0, 3.9), (2.3, 1.1, 1.6))
     d = smin(d, submental, 1.6)
-    return d
+    return np.maximum(d, -(y - NECK_BASE))

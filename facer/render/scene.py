@@ -82,6 +82,9 @@ LIGHTS = (
     ((0.4, 1.2, -1.6), (1.0, 1.0, 1.0), 0.55),     # rim
 )
 BACKGROUND = ((0.10, 0.11, 0.13), (0.30, 0.32, 0.36))  # bottom, top
+DRAW_FIRST = ("hair", "brows")  # parts over other parts: drawn before them
+STRAND_COUNT = 260    # hair streaks round the head
+STRAND_LENGTH = 9.0   # noise cells per radian from the crown down (long streaks)
 
 
 def parse_camera(spec: str | Sequence[float]) -> tuple[float, float]:
@@ -245,8 +248,11 @@ class Scene:
         self._parts: list[_Part] = []
         wrinkle_support = _channel_support(getattr(self.character, "morphs", None), "wrinkle",
                                            len(points))
-        for name, tri_index in parts.items():
-            tris = triangles[tri_index]
+        # parts that lie over others are drawn first, so the depth test drops the fragments
+        # they hide before those are shaded (the scalp under the hair)
+        order = sorted(parts, key=lambda name: name not in DRAW_FIRST)
+        for name in order:
+            tris = triangles[parts[name]]
             mat = shading.material_for(name, materials.get(name))
             crease = None
             if mat.skin and "wrinkle" in channel_index:
@@ -362,7 +368,12 @@ class Scene:
         prop.SetOpacity(mat.opacity)
         if cull:
             prop.BackfaceCullingOn()
-        _install_lighting(actor)
+        _install_lighting(actor, mat.wrap, mat.glint_only)
+        if mat.strands > 0.0 and len(p.vid):
+            rel = points[p.vid] - points[p.vid].mean(axis=0)
+            h_arr, _ = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
+            poly.GetPointData().AddArray(h_arr)
+            _install_strands(actor, mapper, mat)
         p.colors = p.wrinkle = p.lut = p.crease = None
         p.blush_col = channel_index.get("blush") if mat.skin else None
         p.wrinkle_col = channel_index.get("wrinkle") if mat.skin and crease is not None \
@@ -773,34 +784,108 @@ class Scene:
 _LIGHTING = """
   {
   // three-point lighting, lights fixed to the camera (view space: camera at the origin
-  // looking down -z): key with a Phong highlight, fill and rim diffuse only
+  // looking down -z): key with a Phong highlight, fill and rim diffuse only; key and fill
+  // wrap round the terminator by lightWrap (light scattered under the skin)
   vec3 V = normalize(-vertexVC.xyz);
   vec3 N = normalVCVSOutput;
-  float kd = max(dot(N, keyDir), 0.0);
-  vec3 diffuse = kd * keyColor + max(dot(N, fillDir), 0.0) * fillColor
+  float nl = dot(N, keyDir);
+  float kd = max(nl + lightWrap, 0.0) / (1.0 + lightWrap);
+  vec3 diffuse = kd * keyColor
+               + max(dot(N, fillDir) + lightWrap, 0.0) / (1.0 + lightWrap) * fillColor
                + max(dot(N, rimDir), 0.0) * rimColor;
-  vec3 specular = kd > 0.0
+  vec3 specular = nl > 0.0
       ? pow(max(dot(reflect(-keyDir, N), V), 0.0), specularPower) * keyColor : vec3(0.0);
-  fragOutput0 = vec4(ambientColor + diffuse * diffuseColor + specular * specularColor,
-                     opacity);
+  vec3 highlight = specular * specularColor;
+  // a clear surface (the cornea) is as opaque as its highlight is bright
+  float alpha = clamp(opacity + max(highlight.r, max(highlight.g, highlight.b)), 0.0, 1.0);
+  fragOutput0 = vec4(ambientColor + diffuse * diffuseColor + highlight, alpha);
   }
 """
 
 
-def _install_lighting(actor) -> None:
+_OUTPUT = "  fragOutput0 = vec4(ambientColor + diffuse * diffuseColor + highlight, alpha);"
+_GLINT = """  float glint = max(highlight.r, max(highlight.g, highlight.b));
+  if (glint < 0.28) discard;
+  fragOutput0 = vec4(min(highlight * 1.15, vec3(1.0)), 1.0);"""
+
+
+def _install_lighting(actor, wrap: float = 0.0, glint_only: bool = False) -> None:
     """Replace VTK's per-light loop by the three-point lighting of :data:`LIGHTS`.
 
     VTK would evaluate diffuse and a specular ``pow`` for every light per fragment; one
     specular lobe (the key's) costs a third of that on a software rasteriser and looks the
-    same, since fill and rim highlights are hardly visible on skin.
+    same, since fill and rim highlights are hardly visible on skin. ``wrap`` (the material's)
+    lets key and fill reach past the terminator, ``max(n.l + wrap, 0) / (1 + wrap)``: light
+    scattered under the skin keeps its hollows (the lid folds, the tear trough) from going
+    dark. A ``glint_only`` part (the cornea) is drawn only where its highlight is bright, as
+    opaque highlight: a clear surface without a translucent pass (which would cost a
+    software rasteriser about a fifth of the frame), its other fragments discarded (only its
+    shader has a discard, so the other parts keep their early depth test).
     """
     sp = actor.GetShaderProperty()
-    sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, _LIGHTING, False)
+    code = _LIGHTING
+    if glint_only:
+        code = code.replace(_OUTPUT, _GLINT)
+    sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, code, False)
     uniforms = sp.GetFragmentCustomUniforms()
+    uniforms.SetUniformf("lightWrap", float(wrap))
     for name, (pos, color, intensity) in zip(("key", "fill", "rim"), LIGHTS):
         d = np.asarray(pos, dtype=float)
         uniforms.SetUniform3f(f"{name}Dir", list(d / np.linalg.norm(d)))
         uniforms.SetUniform3f(f"{name}Color", list(np.asarray(color) * intensity))
+
+
+_STRAND_FUNCTIONS = """
+in vec3 hairPosVSOut;
+float strandHash(vec2 c) { return fract(sin(dot(c, vec2(127.1, 311.7))) * 43758.5453); }
+float strandNoise(vec2 s) {
+  vec2 i = floor(s);
+  vec2 f = fract(s);
+  f = f * f * (3.0 - 2.0 * f);
+  return mix(mix(strandHash(i), strandHash(i + vec2(1.0, 0.0)), f.x),
+             mix(strandHash(i + vec2(0.0, 1.0)), strandHash(i + vec2(1.0, 1.0)), f.x), f.y);
+}
+"""
+
+_STRAND_IMPL = """
+{
+  // strands run from the crown down (polar angle), side by side round the head (azimuth):
+  // value noise stretched along them, faded where a strand is smaller than a pixel
+  vec3 hq = hairPosVSOut;
+  vec2 hs = vec2(atan(hq.x, hq.z) * strandCount / 6.2831853,
+                 acos(clamp(hq.y / max(length(hq), 1e-6), -1.0, 1.0)) * strandLength);
+  float hn = 0.65 * strandNoise(hs) + 0.35 * strandNoise(hs * vec2(2.3, 1.9) + 17.0);
+  float hfade = clamp(1.6 - 1.2 * fwidth(hs.x), 0.0, 1.0);
+  float hk = 1.0 + strandDepth * hfade * (hn - 0.5) * 2.0;
+  diffuseColor *= hk;
+  ambientColor *= hk;
+  specularColor *= mix(1.0, 1.8 * hn, hfade);
+}
+"""
+
+
+def _install_strands(actor, mapper, mat) -> None:
+    """Hair strands on a part (material ``strands`` > 0): the colour and sheen vary along
+    thin streaks running down from the part's top, from its bind-pose positions (a static
+    vertex attribute), so they stay on the hair as it moves."""
+    from vtkmodules.vtkCommonDataModel import vtkDataObject
+
+    mapper.MapDataArrayToVertexAttribute("hairPosAttr", "hairPos",
+                                         vtkDataObject.FIELD_ASSOCIATION_POINTS, -1)
+    sp = actor.GetShaderProperty()
+    sp.AddVertexShaderReplacement(
+        "//VTK::TCoord::Dec", True,
+        "//VTK::TCoord::Dec\nin vec3 hairPosAttr;\nout vec3 hairPosVSOut;", False)
+    sp.AddVertexShaderReplacement(
+        "//VTK::TCoord::Impl", True, "//VTK::TCoord::Impl\nhairPosVSOut = hairPosAttr;", False)
+    sp.AddFragmentShaderReplacement("//VTK::TCoord::Dec", True,
+                                    "//VTK::TCoord::Dec\n" + _STRAND_FUNCTIONS, False)
+    sp.AddFragmentShaderReplacement("//VTK::Normal::Impl", True,
+                                    "//VTK::Normal::Impl\n" + _STRAND_IMPL, False)
+    uniforms = sp.GetFragmentCustomUniforms()
+    uniforms.SetUniformf("strandCount", float(STRAND_COUNT))
+    uniforms.SetUniformf("strandLength", float(STRAND_LENGTH))
+    uniforms.SetUniformf("strandDepth", float(mat.strands))
 
 
 def _against_normals(tris: np.ndarray, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
