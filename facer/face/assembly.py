@@ -15,6 +15,7 @@ from facer.face import decals as decal_mod
 from facer.face import eyes as eyes_mod
 from facer.face import geometry as geo
 from facer.face import mouth as mouth_mod
+from facer.face import sculpt
 from facer.face.sculpt import LID_RADIUS
 
 __all__ = ["FaceGeometry", "assemble"]
@@ -74,11 +75,11 @@ class FaceGeometry:
 def _mouth_slit(grid: geo.Grid, raw: np.ndarray) -> tuple[int, int, int]:
     body = raw[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)
     j0 = grid.nu // 2  # phi = 0
-    col = body[:, j0]
+    col = sculpt.to_design(body[:, j0])  # found in the sculpt's design space
     rows = np.flatnonzero((col[:, 1] > -7.0) & (col[:, 1] < -5.9))
     # the lips' crease: the most recessed row between the lips
     r = int(rows[np.argmin(col[rows, 2])])
-    line = body[r]
+    line = sculpt.to_design(body[r])
     front = line[:, 2] > 4.0
     ja = int(np.argmin(np.where(front, np.abs(line[:, 0] + MOUTH_CORNER_X), np.inf)))
     jb = int(np.argmin(np.where(front, np.abs(line[:, 0] - MOUTH_CORNER_X), np.inf)))
@@ -113,7 +114,7 @@ def _relax_weight(grid: geo.Grid, raw: np.ndarray) -> np.ndarray:
     """(nv, nu + 1) where the grid is relaxed: where the rays graze the surface. The sides of
     the nose, its wings and their grooves (not the midline, whose rays meet the bridge and the
     tip squarely), and the underside of the brow over the upper lid (not the lid itself)."""
-    p = raw[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)
+    p = sculpt.to_design(raw[: grid.n_grid]).reshape(grid.nv, grid.nu + 1, 3)
     ax, y, z = np.abs(p[..., 0]), p[..., 1], p[..., 2]
     nose = (_smooth((2.7 - ax) / 0.6) * _smooth((ax - 0.35) / 0.45) * _smooth((y + 4.9) / 0.5)
             * _smooth((0.6 - y) / 0.8) * _smooth((z - 7.4) / 0.6))

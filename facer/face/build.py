@@ -39,7 +39,7 @@ from facer.face import eyes as eyes_mod
 from facer.face import mouth as mouth_mod
 from facer.face.assembly import FaceGeometry, assemble
 from facer.face.muscles import MUSCLES, Blob, Context, Muscle, evaluate
-from facer.face.sculpt import EYE_CENTRES
+from facer.face.sculpt import EYE_CENTRES, to_design
 from facer.morph import Combination, InBetween, MorphSet, MorphTarget
 from facer.skeleton import Joint, Skeleton
 from facer.skinning import Skin
@@ -166,7 +166,7 @@ def muscle_targets(g: FaceGeometry, ctx: Context, muscles=MUSCLES):
             shape = _target(f"{a}*{b}", g, d)
             combinations.append(Combination(shape.name, (a, b), shape))
     flush = Muscle("blush", None, sided=False, blush=BLUSH)
-    pts = ctx.points
+    pts = to_design(ctx.points)
     amount = np.zeros(len(pts))
     for mirror in (1.0, -1.0):
         q = pts * np.array([mirror, 1.0, 1.0])
@@ -181,7 +181,7 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
     idx = np.zeros((n, 4), dtype=np.int64)
     w = np.zeros((n, 4))
     p = g.points[:ns]
-    y, z = p[:, 1], p[:, 2]
+    y, z = to_design(p)[:, 1], p[:, 2]   # the boundary follows the sculpt's jaw line
 
     def s(x):
         x = np.clip(x, 0.0, 1.0)
@@ -195,7 +195,8 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
     width = 4.0 - 0.4 * front
     head = s(0.5 + (y - centre) / width)
     neck = s((y + 18.5) / 4.0)
-    jaw = mouth_mod.jaw_weights(p, g.skin.side("mouth"), g.mouth)
+    ctx = Context(p, g.normals[:ns], g.skin.side("mouth"), g.mouth, {}).design()
+    jaw = mouth_mod.jaw_weights(ctx.points, ctx.mouth_side, ctx.frame)
     idx[:ns] = [J["root"], J["neck"], J["head"], J["jaw"]]
     w[:ns, 0] = (1.0 - head) * (1.0 - neck)
     w[:ns, 1] = (1.0 - head) * neck
@@ -265,8 +266,10 @@ def _brow_line(ax: np.ndarray) -> np.ndarray:
 
 def _parts_and_landmarks(g: FaceGeometry):
     ns = g.n_skin
-    p = g.points
-    fr = g.mouth
+    # landmarks are chosen in the sculpt's design space (its coordinates below)
+    p = g.points.copy()
+    p[:ns] = to_design(g.points[:ns])
+    fr = Context(g.points[:ns], g.normals[:ns], g.skin.side("mouth"), g.mouth, {}).design().frame
     parts = {name: g.parts[name] for name in ("skin", "brows", "eyelashes", "lips", "sclera",
                                               "iris", "pupil", "teeth", "gums",
                                               "tongue")}
@@ -288,6 +291,18 @@ def _parts_and_landmarks(g: FaceGeometry):
     lm["nose_tip"] = int(mid[np.argmax(p[mid, 2])])
     low = mid[p[mid, 1] < y0 - 1.6]
     lm["chin"] = int(low[np.argmax(p[low, 2] - 0.2 * np.abs(p[low, 1] - (y0 - 3.0)))])
+    # anthropometric landmarks (facer.face.anthropometry): nasion, the deepest point of the
+    # bridge between the eyes; subnasale, where the columella meets the upper lip (deepest
+    # under the chord from the nose tip to the upper lip); menton, the chin's lowest point
+    bridge = mid[(p[mid, 1] > 0.0) & (p[mid, 1] < 3.0)]
+    lm["nasion"] = int(bridge[np.argmin(p[bridge, 2])])
+    tip, lab = p[lm["nose_tip"]], p[lm["lip_upper"]]
+    between = mid[(p[mid, 1] < tip[1]) & (p[mid, 1] > lab[1])]
+    chord = np.array([0.0, lab[2] - tip[2], -(lab[1] - tip[1])])
+    chord /= np.linalg.norm(chord)
+    lm["subnasale"] = int(between[np.argmin((p[between] - tip) @ chord)])
+    under = mid[(p[mid, 2] > p[lm["chin"], 2] - 2.0) & (p[mid, 1] < p[lm["chin"], 1])]
+    lm["menton"] = int(under[np.argmin(p[under, 1])])
     for s, sx in (("L", 1.0), ("R", -1.0)):
         side_front = front[p[front, 0] * sx > 0]
         u, l = g.skin.slit_vertices(f"eye_{s}")
@@ -306,6 +321,10 @@ def _parts_and_landmarks(g: FaceGeometry):
         lm[f"nose_wing_{s}"] = int(ala[np.argmax(np.abs(p[ala, 0]))])
         lm[f"cheekbone_{s}"] = _front_nearest(p, side_front, sx * 4.4, -0.9)
         lm[f"jaw_angle_{s}"] = _nearest(p, np.arange(ns), (sx * 5.7, -7.6, -0.6))
+        # zygion: the most lateral point of the cheekbone's arch, in front of the ear
+        arch = np.flatnonzero((p[:ns, 0] * sx > 0) & (p[:ns, 1] > -1.6) & (p[:ns, 1] < 0.6)
+                              & (p[:ns, 2] > 1.0))
+        lm[f"zygion_{s}"] = int(arch[np.argmax(np.abs(p[arch, 0]))])
     return parts, lm
 
 

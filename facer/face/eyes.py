@@ -159,8 +159,10 @@ def lid_rig(eye: Eye, points: np.ndarray, side: np.ndarray, upper: np.ndarray,
     sa, sb, _ = eye.local(points[upper])
     order = np.argsort(sb)
     alpha_s = np.interp(beta0, sb[order], sa[order])
-    beta_in, beta_out = float(sb[0]), float(sb[-1])
-    shift = (CORNER_IN - float(sa[0]), CORNER_OUT - float(sa[-1]))
+    # the slit runs corner to corner along the grid (+x): inner to outer on the left eye,
+    # outer to inner on the right; the fissure is parameterised from the inner canthus
+    beta_in, beta_out = float(sb[order[0]]), float(sb[order[-1]])
+    shift = (CORNER_IN - float(sa[order[0]]), CORNER_OUT - float(sa[order[-1]]))
     r0 = np.linalg.norm(v[region], axis=1)
     return LidRig(eye, region, points[region].copy(), alpha0, beta0, r0, side[region],
                   alpha_s, beta_in, beta_out, shift)

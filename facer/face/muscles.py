@@ -46,7 +46,7 @@ import numpy as np
 
 from facer.face.eyes import LidState
 from facer.face.mouth import MouthFrame, inward, lower_gate
-from facer.face.sculpt import EYE_CENTRES, EYE_RADIUS, LID_RADIUS
+from facer.face.sculpt import EYE_CENTRES, EYE_RADIUS, LID_RADIUS, from_design, to_design
 
 __all__ = ["Context", "LinearMuscle", "Sphincter", "LipAction", "Bump", "Compound", "Blob",
            "side_mask", "evaluate", "MUSCLES"]
@@ -78,7 +78,22 @@ class Context:
     def mirrored(self) -> Context:
         flip = np.array([-1.0, 1.0, 1.0])
         return Context(self.points * flip, self.normals * flip, self.mouth_side, self.frame,
-                       {"L": self.lid_side["R"], "R": self.lid_side["L"]})
+                       {k: self.lid_side[o] for k, o in (("L", "R"), ("R", "L"))
+                        if o in self.lid_side})
+
+    def design(self) -> Context:
+        """This context in the sculpt's design space (``sculpt.to_design``; the map is
+        left-right symmetric, so the frame's slit maps with it). Computed once."""
+        cached = self.__dict__.get("_design")
+        if cached is None or cached[0] is not self.points:
+            fr = self.frame
+            slit = to_design(np.stack([fr.x, fr.y, fr.z], axis=1))
+            d = Context(to_design(self.points), self.normals, self.mouth_side,
+                        MouthFrame(slit), self.lid_side)
+            d.__dict__["_mirrored"] = (d.points, d.mirrored())
+            cached = (self.points, d)
+            self.__dict__["_design"] = cached
+        return cached[1]
 
     @property
     def lower(self) -> np.ndarray:
@@ -311,12 +326,15 @@ def _keep(p0: np.ndarray, p1: np.ndarray, centre: np.ndarray) -> np.ndarray:
 
 
 def evaluate(muscle: Muscle, side: str, ctx: Context):
-    """Displacement (n, 3) and channel deltas {"wrinkle", "blush": (n,)} of one side."""
+    """Displacement (n, 3) and channel deltas {"wrinkle", "blush": (n,)} of one side.
+
+    ``ctx`` is in face space; deformers, gates, masks and blobs act in the sculpt's design
+    space (their coordinates are the sculpt's) and the moved points are mapped back."""
+    design = ctx.design()
+    local = design.__dict__["_mirrored"][1] if side == "R" else design
     if muscle.deformer is None:
         d = np.zeros_like(ctx.points)
-        local = ctx
     else:
-        local = ctx.mirrored() if side == "R" else ctx
         d = muscle.deformer.displacement(local)
     pts = local.points
     wrinkle = np.clip(sum((b(pts) for b in muscle.wrinkle), np.zeros(len(pts))), 0.0, 1.0)
@@ -330,8 +348,11 @@ def evaluate(muscle: Muscle, side: str, ctx: Context):
         d, wrinkle, blush = d * m[:, None], wrinkle * m, blush * m
     if side == "R":
         d[:, 0] = -d[:, 0]
+    # back to the face (only the moving points, so a target stays sparse)
+    moved = ctx.points.copy()
+    moving = np.flatnonzero(np.abs(d).max(axis=1) > 0.0)
+    moved[moving] = from_design(design.points[moving] + d[moving])
     # lids slide over the eyeballs
-    moved = ctx.points + d
     for centre in EYE_CENTRES:
         moved = _lid_keep(ctx.points, moved, centre)
     return moved - ctx.points, {"wrinkle": wrinkle, "blush": blush}

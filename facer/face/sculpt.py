@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["head_field", "RAY_ORIGIN", "EYE_CENTRES", "EYE_RADIUS", "LID_RADIUS"]
+__all__ = ["head_field", "RAY_ORIGIN", "EYE_CENTRES", "EYE_RADIUS", "LID_RADIUS", "to_design",
+           "from_design", "design_jacobian"]
 
 #: Every skin vertex is where a ray from this point leaves the head.
 RAY_ORIGIN = np.array([0.0, -1.0, 0.0])
@@ -32,6 +33,98 @@ RAY_ORIGIN = np.array([0.0, -1.0, 0.0])
 EYE_CENTRES = np.array([[3.1, 1.0, 6.6], [-3.1, 1.0, 6.6]])
 EYE_RADIUS = 1.25
 LID_RADIUS = 1.42
+
+
+# ------------------------------------------------------------------------------------------
+# Proportions of the lower face. The features below the nose are sculpted in a design space
+# and placed on the face by a smooth map of heights (the field is evaluated at
+# ``to_design(p)``), so that the face's vertical thirds and mouth width meet adult norms
+# (``facer.face.anthropometry``) while every feature, muscle and blob of the lower face keeps
+# its design-space coordinates::
+#
+#     y_d = Y(y)                                 monotone C1 (PCHIP through LOWER_FACE_KNOTS)
+#     x_d = x (1 - a G(y_d) H(x)),  G = exp(-((y_d - y_m) / s_m)^2),  H = exp(-(x / w_m)^4)
+#
+# Y is the identity above the nose and down the neck; it brings the subnasale, stomion,
+# pogonion and menton up (sn-me / n-sn and sn-sto / sn-me as in Farkas' tables; the mouth
+# 1.1 E below the eyes as on scanned heads). The x map widens the mouth (cheilion to
+# cheilion about 5.3 cm) without moving the cheeks' silhouette.
+
+#: (face y, design y) knots of Y (cm): identity at both ends.
+LOWER_FACE_KNOTS = ((0.0, 0.0), (-0.6, -0.6), (-1.2, -1.2), (-3.62, -3.88), (-5.85, -6.58),
+                    (-8.7, -9.52), (-9.9, -11.0), (-13.6, -13.6), (-14.2, -14.2),
+                    (-14.8, -14.8))
+MOUTH_WIDEN = (0.19, -6.6, 1.5, 3.4)   # a, y_m, s_m, w_m of the x map
+
+
+def _knots():
+    from scipy.interpolate import PchipInterpolator
+
+    k = np.asarray(LOWER_FACE_KNOTS, float)[::-1]
+    return PchipInterpolator(k[:, 0], k[:, 1]), PchipInterpolator(k[:, 1], k[:, 0])
+
+
+_Y, _Y_GUESS = _knots()
+_Y_LO, _Y_HI = LOWER_FACE_KNOTS[-1][0], LOWER_FACE_KNOTS[0][0]
+_DY = _Y.derivative()
+
+
+def _y_design(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Y(y) and Y'(y) for face heights y (n,)."""
+    inside = (y > _Y_LO) & (y < _Y_HI)
+    yd, dy = y.copy(), np.ones_like(y)
+    if inside.any():
+        yd[inside] = _Y(y[inside])
+        dy[inside] = _DY(y[inside])
+    return yd, dy
+
+
+def _x_factor(x: np.ndarray, yd: np.ndarray):
+    """1 - a G H and its partial derivatives by x and by y_d."""
+    a, ym, sm, wm = MOUTH_WIDEN
+    g = np.exp(-(((yd - ym) / sm) ** 2))
+    u = (x / wm) ** 4
+    h = np.exp(-u)
+    f = 1.0 - a * g * h
+    df_dx = a * g * h * 4.0 * u / np.where(x == 0.0, 1.0, x)
+    df_dy = a * h * g * 2.0 * (yd - ym) / sm ** 2
+    return f, df_dx, df_dy
+
+
+def to_design(p: np.ndarray) -> np.ndarray:
+    """Face points (n, 3) -> design-space points (n, 3) (see LOWER_FACE_KNOTS)."""
+    p = np.asarray(p, dtype=np.float64)
+    yd, _ = _y_design(p[:, 1])
+    f, _, _ = _x_factor(p[:, 0], yd)
+    return np.stack([p[:, 0] * f, yd, p[:, 2]], axis=1)
+
+
+def from_design(q: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`to_design` (Newton's method, to 1e-12 cm)."""
+    q = np.asarray(q, dtype=np.float64)
+    yd = q[:, 1]
+    y = np.where((yd > _Y_LO) & (yd < _Y_HI), _Y_GUESS(np.clip(yd, _Y_LO, _Y_HI)), yd)
+    for _ in range(8):
+        v, dv = _y_design(y)
+        y = y - (v - yd) / dv
+    x = q[:, 0].copy()
+    for _ in range(8):
+        f, df_dx, _ = _x_factor(x, yd)
+        x = x - (x * f - q[:, 0]) / (f + x * df_dx)
+    return np.stack([x, y, q[:, 2]], axis=1)
+
+
+def design_jacobian(p: np.ndarray) -> np.ndarray:
+    """(n,) an upper bound of the spectral norm of d to_design / dp (>= 1 where it matters):
+    the field divided by it stays bounded by the true distance."""
+    p = np.asarray(p, dtype=np.float64)
+    yd, dy = _y_design(p[:, 1])
+    f, df_dx, df_dy = _x_factor(p[:, 0], yd)
+    a = np.abs(f + p[:, 0] * df_dx)      # d x_d / dx
+    b = np.abs(p[:, 0] * df_dy * dy)     # d x_d / dy
+    c = np.abs(dy)                       # d y_d / dy
+    # ||J||_2 <= sqrt(||J||_1 ||J||_inf) for J = [[a, b], [0, c]] (z is unchanged)
+    return np.maximum(np.sqrt(np.maximum(a, b + c) * np.maximum(a + b, c)), 1.0)
 
 
 def _len(v: np.ndarray) -> np.ndarray:
@@ -74,7 +167,8 @@ def _mirror(p: np.ndarray) -> np.ndarray:
 
 def head_field(p: np.ndarray) -> np.ndarray:
     """The head-and-neck field. p : (n, 3) cm -> (n,) (negative inside)."""
-    p = np.asarray(p, dtype=np.float64)
+    face = np.asarray(p, dtype=np.float64)
+    p = to_design(face)
     q = _mirror(p)
     y = q[:, 1]
 
@@ -165,4 +259,4 @@ def head_field(p: np.ndarray) -> np.ndarray:
     # under the chin: the soft tissue that rounds the angle between the chin and the throat
     submental = ellipsoid(p, (0.0, -12.0, 3.9), (2.3, 1.1, 1.6))
     d = smin(d, submental, 1.6)
-    return d
+    return d / design_jacobian(face)
