@@ -91,7 +91,7 @@ def _eye_slit(grid: geo.Grid, raw: np.ndarray, eye: eyes_mod.Eye) -> tuple[int, 
     flat = body.reshape(-1, 3)
     alpha, beta, r = eye.local(flat)
     alpha, beta, r = (a.reshape(grid.nv, grid.nu + 1) for a in (alpha, beta, r))
-    near = r < 2.2
+    near = r < 2.6
     # the row crossing the gaze axis closest to the eye's horizontal
     score = np.where(near & (np.abs(beta) < 0.25), np.abs(alpha), np.inf)
     row = int(np.unravel_index(np.argmin(score), score.shape)[0])

@@ -143,7 +143,7 @@ def lash_outline(margin: np.ndarray, cols: int = 30, rows: int = 3):
     x = np.interp(s, arc, m[:, 0])
     y = np.interp(s, arc, m[:, 1])
     t = s / arc[-1]
-    width = 0.11 * np.sin(np.pi * t) ** 0.6 * (0.6 + 0.6 * t)
+    width = 0.14 * np.sin(np.pi * t) ** 0.5 * (0.6 + 0.6 * t)
     v = np.linspace(0.02, 1.0, rows)
     xy = np.stack([np.broadcast_to(x, (rows, cols)), y[None] + v[:, None] * width[None]], -1)
     tri = grid_triangles(rows, cols)

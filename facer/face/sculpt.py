@@ -51,10 +51,10 @@ LID_RADIUS = 1.42
 # cheilion about 5.3 cm) without moving the cheeks' silhouette.
 
 #: (face y, design y) knots of Y (cm): identity at both ends.
-LOWER_FACE_KNOTS = ((0.0, 0.0), (-0.6, -0.6), (-1.2, -1.2), (-3.62, -3.88), (-5.85, -6.58),
-                    (-8.7, -9.52), (-9.9, -11.0), (-13.6, -13.6), (-14.2, -14.2),
+LOWER_FACE_KNOTS = ((0.0, 0.0), (-0.6, -0.6), (-1.2, -1.2), (-3.62, -3.88), (-5.25, -5.98),
+                    (-5.85, -6.58), (-6.45, -7.18), (-8.7, -9.52), (-9.9, -11.0), (-13.6, -13.6), (-14.2, -14.2),
                     (-14.8, -14.8))
-MOUTH_WIDEN = (0.19, -6.6, 1.5, 3.4)   # a, y_m, s_m, w_m of the x map
+MOUTH_WIDEN = (0.2, -6.6, 1.5, 3.8)   # a, y_m, s_m, w_m of the x map
 
 
 def _knots():
@@ -215,7 +215,17 @@ def head_field(p: np.ndarray) -> np.ndarray:
     w = w * w * (3.0 - 2.0 * w)
     d = d + w * (smin(lid, d + 0.6, 0.5) - d)
     d = smin(d, lid, 0.6)
+    # the medial canthus sits in a small recess beside the nose (the fissure reaches in to an
+    # intercanthal width of about 3.3 cm)
+    canthus = ellipsoid(q, (1.72, 0.88, 8.62), (0.32, 0.24, 0.34))
+    d = smax(d, -canthus, 0.3)
 
+    # glabella, the prominence between the brows, and the nasion below it: the bridge of the
+    # nose starts in a saddle about 0.6 cm above the eyes (nasion-menton ~11.5 cm)
+    glabella = ellipsoid(p, (0.0, 2.85, 8.95), (1.5, 0.9, 0.6))
+    d = smin(d, glabella, 0.6)
+    nasion = capsule(p, (-0.9, 1.55, 9.62), (0.9, 1.55, 9.62), 0.32, 0.32)
+    d = smax(d, -nasion, 0.5)
     # nose: bridge, tip, alae and the columella
     bridge = capsule(q, (0.0, 1.7, 8.2), (0.0, -2.6, 10.45), 0.62, 0.7)
     d = smin(d, bridge, 1.2)
@@ -229,10 +239,10 @@ def head_field(p: np.ndarray) -> np.ndarray:
     d = smax(d, -crease, 0.6)
 
     # lips: upper (with a cupid's bow) and lower, the philtrum groove between nose and lip
-    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.52, 0.2)
+    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.56, 0.2)
     bow = ellipsoid(q, (0.42, -5.9, 9.2), (0.7, 0.5, 0.55))
     upper = smin(upper, bow, 0.35)
-    lower = capsule(q, (0.0, -7.0, 8.95), (2.05, -6.6, 7.85), 0.6, 0.2)
+    lower = capsule(q, (0.0, -7.02, 8.98), (2.05, -6.6, 7.85), 0.66, 0.2)
     lips = smin(upper, lower, 0.2)
     d = smin(d, lips, 0.5)
     philtrum = capsule(q, (0.0, -4.65, 9.63), (0.0, -5.35, 9.87), 0.3, 0.34)
