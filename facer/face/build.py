@@ -320,6 +320,9 @@ def _parts_and_landmarks(g: FaceGeometry):
                          & (np.abs(p[side_front, 0]) < 1.9) & (p[side_front, 2] > 8.3)]
         lm[f"nose_wing_{s}"] = int(ala[np.argmax(np.abs(p[ala, 0]))])
         lm[f"cheekbone_{s}"] = _front_nearest(p, side_front, sx * 4.4, -0.9)
+        # the apple of the cheek (malar fat) and the infraorbital triangle beside the nose
+        lm[f"cheek_{s}"] = _front_nearest(p, side_front, sx * 3.4, -2.5)
+        lm[f"infraorbital_{s}"] = _front_nearest(p, side_front, sx * 2.3, -1.6)
         lm[f"jaw_angle_{s}"] = _nearest(p, np.arange(ns), (sx * 5.7, -7.6, -0.6))
         # zygion: the most lateral point of the cheekbone's arch, in front of the ear
         arch = np.flatnonzero((p[:ns, 0] * sx > 0) & (p[:ns, 1] > -1.6) & (p[:ns, 1] < 0.6)

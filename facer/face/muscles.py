@@ -163,7 +163,8 @@ class Sphincter:
     """An elliptic sphincter in the face plane; see the module docstring.
 
     ``sectors`` = (below, above, lateral, medial) weights; ``bulge`` lifts the skin along its
-    normal where ``bulge_where`` (a Blob) says.
+    normal where ``bulge_where`` (a Blob) says; with ``top`` (cm) nothing above
+    ``centre_y + top`` moves (the pull fades out over the next 0.8 cm).
     """
 
     centre: tuple[float, float, float]
@@ -176,6 +177,7 @@ class Sphincter:
     bulge: float = 0.0
     bulge_where: Blob | None = None
     depth: float = 4.0
+    top: float | None = None
 
     def displacement(self, ctx: Context) -> np.ndarray:
         p, n = ctx.points, ctx.normals
@@ -191,6 +193,8 @@ class Sphincter:
         w = (np.where(ct < 0, below, above) * ct * ct
              + np.where(cs > 0, lateral, medial) * cs * cs)
         front = _smooth(1.0 - np.abs(rel[:, 2]) / self.depth) * _smooth((n[:, 2] + 0.4) / 0.6)
+        if self.top is not None:   # no pull above centre + top (fading over 0.8 cm)
+            front = front * (1.0 - _smooth((rel[:, 1] - self.top) / 0.8))
         planar = rel.copy()
         planar[:, 2] = 0.0
         d = -(self.strength * f * w * front)[:, None] * _unit(planar)
@@ -287,6 +291,9 @@ class Muscle:
     gate : None, "upper" (over the lip slit) or "lower" (under it, with the jaw).
     wrinkle, blush : channel blobs (left-side coordinates).
     lids : the lid state this muscle adds (eyes.LidState), evaluated by the lid mapping.
+    spare_lids : the deformer leaves the lids (within ``LID_RADIUS`` of an eyeball centre)
+    still, fading in over the next 0.7 cm: a brow raised by the frontalis stretches the skin
+    above the lid fold without opening the eye.
     """
 
     name: str
@@ -297,6 +304,7 @@ class Muscle:
     blush: tuple[Blob, ...] = ()
     lids: object | None = None
     description: str = ""
+    spare_lids: bool = False
 
     def target_names(self) -> tuple[str, ...]:
         return (f"{self.name}_L", f"{self.name}_R") if self.sided else (self.name,)
@@ -343,6 +351,10 @@ def evaluate(muscle: Muscle, side: str, ctx: Context):
         d = d * (1.0 - local.lower)[:, None]
     elif muscle.gate == "lower":
         d = d * local.lower[:, None]
+    if muscle.spare_lids:
+        for centre in EYE_CENTRES:
+            r = np.linalg.norm(ctx.points - centre, axis=1)
+            d = d * _smooth((r - LID_RADIUS - 0.05) / 0.7)[:, None]
     if muscle.sided:
         m = side_mask(pts[:, 0])
         d, wrinkle, blush = d * m[:, None], wrinkle * m, blush * m
@@ -376,23 +388,30 @@ MUSCLES: tuple[Muscle, ...] = (
     Muscle("frontalis_medialis",
            LinearMuscle((1.1, 9.0, 6.0), (1.35, 2.75, 9.0), 0.95, zone=17.0, fall=1.8,
                         tangential=0.5),
-           wrinkle=(Blob((1.2, 5.0, 9.0), (1.2, 1.6, 4.0)),),
+           wrinkle=(Blob((1.2, 5.0, 9.0), (1.2, 1.6, 4.0)),), spare_lids=True,
            description="frontalis, pars medialis: raises the inner brow (AU1)"),
     Muscle("frontalis_lateralis",
            LinearMuscle((4.0, 9.0, 6.0), (4.25, 2.3, 7.9), 1.4, zone=30.0, fall=2.4,
                         tangential=0.45),
-           wrinkle=(Blob((4.0, 5.0, 8.0), (1.3, 1.6, 4.0)),),
+           wrinkle=(Blob((4.0, 5.0, 8.0), (1.3, 1.6, 4.0)),), spare_lids=True,
            description="frontalis, pars lateralis: raises the outer brow (AU2)"),
     Muscle("corrugator",
-           LinearMuscle((0.2, 1.0, 9.2), (2.7, 2.95, 9.0), 1.0, zone=34.0, fall=2.6,
-                        tangential=0.8, bulge=0.06),
+           Compound((
+               LinearMuscle((0.2, 1.0, 9.2), (2.7, 2.95, 9.0), 0.32, zone=34.0, fall=2.6,
+                            tangential=0.8, bulge=0.06),
+               # the whole brow comes down, in and forward with it (the lateral orbicularis
+               # and the brow's own weight), not the inner brow alone
+               Bump(Blob((3.2, 2.6, 8.8), (2.1, 0.75, 3.0)), 0.4,
+                    direction=(-0.32, -0.91, 0.27)),
+           )),
+           spare_lids=True,
            wrinkle=(Blob((0.55, 2.6, 9.2), (0.75, 1.1, 3.0)),),
            description="corrugator supercilii: draws the brows together and down (AU4)"),
     Muscle("depressor_supercilii",
            Compound((
-               LinearMuscle((1.0, -0.6, 9.2), (1.9, 2.9, 9.2), 0.95, zone=36.0, fall=1.8,
+               LinearMuscle((1.0, -0.6, 9.2), (1.9, 2.9, 9.2), 0.22, zone=36.0, fall=1.8,
                             tangential=0.8, bulge=0.08),
-               LinearMuscle((0.15, -0.9, 9.6), (0.2, 2.9, 9.3), 0.45, zone=22.0, fall=1.2,
+               LinearMuscle((0.15, -0.9, 9.6), (0.2, 2.9, 9.3), 0.15, zone=22.0, fall=1.2,
                             tangential=0.9),
            )),
            wrinkle=(Blob((0.0, 1.3, 9.4), (0.9, 0.6, 3.0), 0.8),),
@@ -402,8 +421,8 @@ MUSCLES: tuple[Muscle, ...] = (
     Muscle("orbicularis_oculi_orbital",
            Sphincter(_EYE_FRONT, (2.4, 1.95), 0.62, rho_in=0.3, rho_peak=1.1, rho_out=2.0,
                      sectors=(1.0, 0.35, 0.9, 0.4), bulge=0.3,
-                     bulge_where=Blob((3.3, -1.1, 8.0), (1.6, 0.8, 3.0))),
-           lids=LidState(raise_lo=0.14, raise_up=-0.03),
+                     bulge_where=Blob((3.3, -1.1, 8.0), (1.6, 0.8, 3.0)), top=0.5),
+           lids=LidState(raise_lo=0.2, raise_up=-0.03),
            wrinkle=(Blob((4.9, 0.9, 7.0), (0.9, 1.0, 3.0)), Blob((3.4, -0.1, 8.0),
                                                                (1.0, 0.35, 3.0), 0.5)),
            blush=CHEEK_APPLE_BLUSH,
@@ -412,26 +431,29 @@ MUSCLES: tuple[Muscle, ...] = (
            Sphincter(_EYE_FRONT, (1.6, 1.1), 0.24, rho_in=0.5, rho_peak=0.9, rho_out=1.5,
                      sectors=(1.0, 0.4, 0.6, 0.3), bulge=0.12,
                      bulge_where=Blob((3.15, 0.2, 8.0), (0.85, 0.28, 2.0))),
-           lids=LidState(raise_lo=0.33, raise_up=-0.08),
+           lids=LidState(raise_lo=0.19, raise_up=-0.08),
            description="orbicularis oculi, pars palpebralis: tightens the lids (AU7)"),
     Muscle("lid_close", None, lids=LidState(close=1.0),
            description="relaxed levator / orbicularis oculi: closes the eye (AU43, AU45, AU46)"),
     Muscle("levator_labii_alaeque_nasi",
            Compound((
-               LinearMuscle((0.85, 0.9, 8.9), (1.2, -4.9, 9.3), 1.3, zone=22.0, fall=1.8,
+               LinearMuscle((0.85, 0.9, 8.9), (1.2, -4.9, 9.3), 2.3, zone=24.0, fall=1.8,
                             tangential=0.7, bulge=0.25),
                LinearMuscle((0.45, -0.6, 9.4), (0.4, 2.6, 9.2), 0.35, zone=25.0, fall=1.0,
                             tangential=0.8),
-               LipAction(part_upper=0.22),
+               LipAction(part_upper=0.6),
            )),
            gate="upper",
            wrinkle=(Blob((0.55, 0.3, 9.8), (0.8, 0.75, 3.0)),),
            description="levator labii superioris alaeque nasi: wrinkles the nose (AU9)"),
     Muscle("levator_labii",
            Compound((
-               LinearMuscle((1.9, -1.1, 8.4), (1.05, -6.1, 9.0), 0.8, zone=18.0, fall=1.0,
+               LinearMuscle((1.9, -1.1, 8.4), (1.05, -6.1, 9.0), 1.9, zone=24.0, fall=1.0,
                             tangential=0.7, bulge=0.05),
-               LipAction(part_upper=0.45),
+               # the alae and the skin beside them rise with the lip
+               LinearMuscle((1.6, -0.4, 8.7), (1.3, -3.9, 9.1), 0.5, zone=28.0, fall=1.0,
+                            tangential=0.7, bulge=0.05),
+               LipAction(part_upper=0.95),
            )),
            gate="upper",
            wrinkle=(Blob((2.2, -4.0, 8.8), (0.7, 1.3, 3.0), 0.6),),
@@ -443,8 +465,18 @@ MUSCLES: tuple[Muscle, ...] = (
            wrinkle=(Blob((2.5, -4.3, 8.6), (0.6, 1.3, 3.0), 0.8),),
            description="zygomaticus minor: deepens the nasolabial furrow (AU11)"),
     Muscle("zygomaticus_major",
-           LinearMuscle((5.4, -0.9, 5.6), (2.35, -6.7, 7.9), 1.6, zone=17.0, fall=1.5,
-                        tangential=0.75, bulge=0.3),
+           Compound((
+               # the corners up, out and back along the muscle's line (the lips stretch back
+               # over the teeth)
+               LinearMuscle((5.6, -1.2, 4.2), (2.35, -6.7, 7.9), 1.75, zone=17.0, fall=1.5,
+                            tangential=0.3, bulge=0.3),
+               # the cheek and the infraorbital triangle pushed up (the malar fat bunches
+               # under the eye; the nasolabial fold deepens in front of it)
+               LinearMuscle((4.9, 0.6, 6.6), (3.3, -2.7, 8.1), 0.7, zone=35.0, fall=1.6,
+                            tangential=0.6, bulge=0.22),
+               LinearMuscle((2.7, -0.5, 8.4), (2.45, -3.5, 8.7), 0.6, zone=30.0, fall=1.0,
+                            tangential=0.6, bulge=0.12),
+           )),
            wrinkle=(Blob((2.75, -4.6, 8.4), (0.7, 1.5, 3.0)),),
            blush=SMILE_BLUSH,
            description="zygomaticus major: pulls the lip corner up and out (AU12)"),
