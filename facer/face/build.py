@@ -324,9 +324,10 @@ def _parts_and_landmarks(g: FaceGeometry):
         lm[f"cheek_{s}"] = _front_nearest(p, side_front, sx * 3.4, -2.5)
         lm[f"infraorbital_{s}"] = _front_nearest(p, side_front, sx * 2.3, -1.6)
         lm[f"jaw_angle_{s}"] = _nearest(p, np.arange(ns), (sx * 5.7, -7.6, -0.6))
-        # zygion: the most lateral point of the cheekbone's arch, in front of the ear
-        arch = np.flatnonzero((p[:ns, 0] * sx > 0) & (p[:ns, 1] > -1.6) & (p[:ns, 1] < 0.6)
-                              & (p[:ns, 2] > 1.0))
+        # zygion: the most lateral point of the cheekbone's arch, at the level of the orbit's
+        # floor and in front of the temple and the ear (z > 1.5: 3 cm before the ear's centre)
+        arch = np.flatnonzero((p[:ns, 0] * sx > 0) & (p[:ns, 1] > -1.5) & (p[:ns, 1] < -0.2)
+                              & (p[:ns, 2] > 1.5))
         lm[f"zygion_{s}"] = int(arch[np.argmax(np.abs(p[arch, 0]))])
     return parts, lm
 

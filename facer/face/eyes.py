@@ -34,7 +34,7 @@ import numpy as np
 from facer.face.sculpt import EYE_CENTRES, EYE_RADIUS, LID_RADIUS
 
 __all__ = ["Eye", "EYES", "LidState", "OPEN", "fissure_margins", "lid_positions",
-           "eyeball_mesh", "MARGIN_GAP"]
+           "eyeball_mesh", "gaze_rotation", "MARGIN_GAP", "FIXATION"]
 
 #: Lid margins rest this far outside the eyeball surface (cm).
 MARGIN_GAP = 0.035
@@ -45,6 +45,9 @@ MEET_DEPTH = 0.26                    # the closed lids meet this far below the c
 D_UP, D_LO = 1.4, 1.05                 # heights of the upper and lower lid (cm of arc)
 MARGIN_ROLL = 0.13                   # angular width of the margin that rests on the eyeball
 IRIS_ANGLE, PUPIL_ANGLE = 0.49, 0.19  # angular radii on the eyeball (rad)
+#: At rest the eyes fixate this point (cm): on the midline where the front camera of the
+#: renderer stands for the built-in face, so the gaze meets the viewer (vergence ~3 degrees).
+FIXATION = (0.0, 0.6, 62.0)
 
 
 def _smooth(x: np.ndarray) -> np.ndarray:
@@ -202,8 +205,22 @@ def lid_positions(rig: LidRig, state: LidState) -> np.ndarray:
     return rig.eye.centre + v * (r_new / r)[:, None]
 
 
+def gaze_rotation(eye: Eye) -> np.ndarray:
+    """(3, 3) rotation taking +z to the rest gaze of ``eye`` (toward :data:`FIXATION`)."""
+    g = np.asarray(FIXATION, float) - eye.centre
+    g /= np.linalg.norm(g)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, g)
+    s, c = np.linalg.norm(axis), float(z @ g)
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
 def eyeball_mesh(eye: Eye, rings: int = 22, segments: int = 36):
-    """An eyeball with its pole on the gaze axis (+z).
+    """An eyeball with its pole on the rest gaze axis (toward :data:`FIXATION`).
 
     Returns points (k, 3), normals (k, 3), triangles (m, 3) local to the mesh, and
     {"pupil", "iris", "sclera"}: triangle indices of each part. Rings fall exactly on the
@@ -242,5 +259,6 @@ def eyeball_mesh(eye: Eye, rings: int = 22, segments: int = 36):
                                & (ring_angle <= IRIS_ANGLE + 1e-9)),
         "sclera": np.flatnonzero(ring_angle > IRIS_ANGLE + 1e-9),
     }
+    dirs = dirs @ gaze_rotation(eye).T
     points = eye.centre + EYE_RADIUS * dirs
     return points, dirs.copy(), tri, parts

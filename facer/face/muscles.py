@@ -397,7 +397,7 @@ MUSCLES: tuple[Muscle, ...] = (
            description="frontalis, pars lateralis: raises the outer brow (AU2)"),
     Muscle("corrugator",
            Compound((
-               LinearMuscle((0.2, 1.0, 9.2), (2.7, 2.95, 9.0), 0.32, zone=34.0, fall=2.6,
+               LinearMuscle((0.2, 2.0, 9.3), (2.7, 2.95, 9.0), 0.6, zone=34.0, fall=2.6,
                             tangential=0.8, bulge=0.06),
                # the whole brow comes down, in and forward with it (the lateral orbicularis
                # and the brow's own weight), not the inner brow alone

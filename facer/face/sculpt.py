@@ -54,7 +54,7 @@ LID_RADIUS = 1.42
 LOWER_FACE_KNOTS = ((0.0, 0.0), (-0.6, -0.6), (-1.2, -1.2), (-3.62, -3.88), (-5.25, -5.98),
                     (-5.85, -6.58), (-6.45, -7.18), (-8.7, -9.52), (-9.9, -11.0), (-13.6, -13.6), (-14.2, -14.2),
                     (-14.8, -14.8))
-MOUTH_WIDEN = (0.2, -6.6, 1.5, 3.8)   # a, y_m, s_m, w_m of the x map
+MOUTH_WIDEN = (0.21, -6.6, 1.5, 3.8)   # a, y_m, s_m, w_m of the x map
 
 
 def _knots():
@@ -180,7 +180,7 @@ def head_field(p: np.ndarray) -> np.ndarray:
     # face mass (maxilla and cheeks) and the jaw
     mid = ellipsoid(p, (0.0, -2.0, 2.6), (5.6, 5.0, 6.4))
     d = smin(d, mid, 2.2)
-    cheek = ellipsoid(q, (4.1, -0.5, 5.2), (2.2, 1.5, 2.1))
+    cheek = ellipsoid(q, (4.1, -0.5, 5.2), (2.05, 1.5, 2.1))
     d = smin(d, cheek, 1.8)
     # the soft tissue over the cheekbone (malar fat) and the buccal fat pad under it
     malar = ellipsoid(q, (2.95, -2.4, 7.1), (1.95, 1.6, 1.35))

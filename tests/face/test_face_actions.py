@@ -54,18 +54,22 @@ def test_au2_raises_the_outer_brow_more_than_the_inner(face, rest, au_frame, sid
     assert outer > 0.4 and outer > inner + 0.2
 
 
-def test_au4_lowers_and_draws_the_brows_together(face, rest, au_frame):
+def test_au4_lowers_and_draws_the_whole_brow_together(face, rest, au_frame):
+    # as on a scanned head: the whole brow comes down, in and forward, the inner brow about
+    # 0.4 cm (not 1 cm), the tail too (not a V pivoting on a still tail)
     lm = face.landmarks
     p = au_frame("4").points[0]
     d = p - rest
     for side, sign in (("L", 1.0), ("R", -1.0)):
         inner, mid = d[lm[f"brow_inner_{side}"]], d[lm[f"brow_mid_{side}"]]
-        assert inner[1] < -0.8 and sign * inner[0] < -0.2       # down and toward the midline
-        assert mid[1] < -0.6 and sign * mid[0] < -0.5
-        assert abs(d[lm[f"brow_outer_{side}"], 1]) < 0.2        # the tail stays: a V
+        outer = d[lm[f"brow_outer_{side}"]]
+        assert -0.65 < inner[1] < -0.25 and sign * inner[0] < -0.15  # down, toward the midline
+        assert mid[1] < -0.35 and sign * mid[0] < -0.4
+        assert outer[1] < -0.12                                      # the tail comes down too
+        assert inner[2] > 0.05 and mid[2] > 0.05                     # and forward
     gap0 = rest[lm["brow_inner_L"], 0] - rest[lm["brow_inner_R"], 0]
     gap = p[lm["brow_inner_L"], 0] - p[lm["brow_inner_R"], 0]
-    assert gap < gap0 - 0.45
+    assert gap < gap0 - 0.35
 
 
 def test_au1_with_au4_raises_the_inner_brows_and_draws_them_together(face, rest, au_frame):
@@ -90,10 +94,22 @@ def test_au9_au10_and_au16_move_the_nose_and_lips(face, rest, au_frame):
     assert d[lm["lip_lower"], 1] < -0.35 and d[lm["stomion_lower"], 1] < -0.4
 
 
-def test_au7_raises_the_lower_lid(face, rest, au_frame):
-    d = moved(au_frame("7"), rest)
+def _sag(points, upper, lower):
+    """How far the lower lid's margin sags below the line between the canthi (cm)."""
+    a, b = points[upper[0]], points[upper[-1]]
+    t = (points[lower, 0] - a[0]) / (b[0] - a[0])
+    return float((a[1] + t * (b[1] - a[1]) - points[lower, 1]).max())
+
+
+def test_au7_tightens_and_straightens_the_lower_lid(face, rest, au_frame):
+    # the lower lid rises about 0.27 cm (a scanned head's; it was 1.8 times that) and its
+    # margin straightens: it sags less below the line between the canthi
+    p = au_frame("7").points[0].astype(np.float64)
+    d = p - rest
     for side in "LR":
-        assert d[face.landmarks[f"lid_lower_{side}"], 1] > 0.4
+        assert 0.2 < d[face.landmarks[f"lid_lower_{side}"], 1] < 0.4
+        upper, lower = face_slit(face, side)
+        assert _sag(p, upper, lower) < 0.7 * _sag(rest, upper, lower)
 
 
 def test_au23_narrows_the_red_of_the_lips(face, rest, au_frame):
@@ -188,7 +204,8 @@ def test_eye_and_head_joints(face, rest, au_frame):
     assert d[top, 0] > 1.0
 
 
-# where each AU's wrinkle and blush may rise: (|x| range, y range) boxes, cm
+# where each AU's wrinkle and blush may rise: (|x| range, y range) boxes, cm, in the sculpt's
+# design space (sculpt.to_design: the lower face's features are placed from there)
 FOREHEAD_MEDIAL = ((0.0, 3.6), (1.5, 8.5))
 FOREHEAD_LATERAL = ((1.4, 6.8), (1.5, 8.5))
 GLABELLA = ((0.0, 2.2), (0.0, 4.9))
@@ -208,7 +225,10 @@ BLUSH_REGIONS = {"AU6": [CHEEKS], "AU46": [CHEEKS], "AU12": [CHEEKS]}
 
 def _inside(points, regions, margin=0.3):
     """Points inside any box, grown by ``margin`` (decal vertices blend one skin triangle)."""
-    ax, y = np.abs(points[:, 0]), points[:, 1]
+    from facer.face.sculpt import to_design
+
+    design = to_design(points)
+    ax, y = np.abs(design[:, 0]), design[:, 1]
     ok = np.zeros(len(points), bool)
     for (x0, x1), (y0, y1) in regions:
         ok |= (ax >= x0 - margin) & (ax <= x1 + margin) & (y >= y0 - margin) & (y <= y1 + margin)

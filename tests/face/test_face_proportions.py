@@ -1,0 +1,170 @@
+"""The built-in face's proportions, its eyes at rest, and the reach of its AUs by region.
+
+Proportions are adult anthropometric norms (facer.face.anthropometry cites the tables);
+reach is in units of E, the distance between the eyeball centres, as measured on scanned
+heads through the same presets (the smile lifts the cheek and pulls the corners back, AU9 and
+AU10 lift the whole upper lip and the alae, AU6 leaves the brows, AU2 the lids).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from facer.face import anthropometry
+from facer.face.build import eye_slit_vertices, part_vertices
+from facer.face.sculpt import EYE_CENTRES
+
+E = float(np.linalg.norm(EYE_CENTRES[0] - EYE_CENTRES[1]))
+
+#: Landmarks are skin vertices: at the shared 4 000-vertex face the grid (about 3 mm apart)
+#: quantises widths like the nose's by more than their norms' spread, so the norms are
+#: measured at 12 000 vertices (every resolution above gives the same within a millimetre).
+PROPORTION_RESOLUTION = 12_000
+
+
+@pytest.fixture(scope="module")
+def fine_face():
+    from facer.face import builtin_face
+
+    return builtin_face(PROPORTION_RESOLUTION)
+
+
+@pytest.fixture(scope="module")
+def measures(fine_face):
+    return anthropometry.measure(fine_face)
+
+
+@pytest.mark.parametrize("name", sorted(anthropometry.NORMS))
+def test_the_face_meets_adult_norms(measures, name):
+    lo, hi = anthropometry.NORMS[name]
+    assert lo <= measures[name] <= hi, f"{name} = {measures[name]:.3f}, norm {lo}..{hi}"
+
+
+def test_the_lower_face_is_as_long_as_a_scanned_heads(fine_face):
+    # a scan: mouth 1.12 E and chin 1.56 E below the eyes (the face was 1.22 E and 1.70 E)
+    h = anthropometry.eye_units(fine_face)
+    assert 1.04 < h["mouth"] < 1.15
+    assert 1.48 < h["chin"] < 1.62
+    assert h["menton"] > h["chin"] + 0.1
+
+
+def _iris(face, points, side):
+    """(x, y) of the iris' outline in the front view: (k, 2)."""
+    iris_v = np.unique(face.mesh.triangles[face.mesh.parts["iris"]])
+    iris_v = np.intersect1d(iris_v, part_vertices(face, f"eye_{side}"))
+    return points[iris_v, :2]
+
+
+@pytest.mark.parametrize("side", "LR")
+def test_at_rest_the_lids_cover_the_top_of_the_iris_and_meet_its_lower_edge(face, rest, side):
+    """The upper lid covers the top 1.5-2.6 mm of the iris, with no sclera above it; the lower
+    lid's margin lies within 0.8 mm of the iris' lower edge."""
+    iris = _iris(face, rest, side)
+    cx = 0.5 * (iris[:, 0].min() + iris[:, 0].max())
+    top, bottom = iris[:, 1].max(), iris[:, 1].min()
+    upper, lower = eye_slit_vertices(face, side)
+    ou, ol = np.argsort(rest[upper, 0]), np.argsort(rest[lower, 0])
+    up_y = np.interp(cx, rest[upper[ou], 0], rest[upper[ou], 1])
+    lo_y = np.interp(cx, rest[lower[ol], 0], rest[lower[ol], 1])
+    assert 0.15 < top - up_y < 0.26, f"upper lid covers {10 * (top - up_y):.1f} mm"
+    assert abs(lo_y - bottom) < 0.08, f"lower lid {10 * (lo_y - bottom):+.1f} mm from the iris"
+    # over the middle of the iris (where a lid covering 2 mm of a 12 mm iris crosses it,
+    # 0.75 of its radius from the centre) the upper margin stays below the iris' outline:
+    # no sclera shows above the iris
+    r = 0.5 * (iris[:, 0].max() - iris[:, 0].min())
+    xs = cx + np.linspace(-0.6 * r, 0.6 * r, 15)
+    outline = 0.5 * (top + bottom) + np.sqrt(np.maximum(r * r - (xs - cx) ** 2, 0.0))
+    margin = np.interp(xs, rest[upper[ou], 0], rest[upper[ou], 1])
+    assert (margin < outline).all()
+
+
+def test_the_eyes_fixate_a_point_in_front_of_the_face(face, rest):
+    """The pupils' axes converge on the midline about 60 cm ahead (the front camera), not at
+    infinity (a parallel gaze reads as a stare past the viewer)."""
+    from facer.face.eyes import EYES
+
+    axes = []
+    for eye in EYES:
+        v = part_vertices(face, f"eye_{eye.side}")
+        pupil = np.unique(face.mesh.triangles[face.mesh.parts["pupil"]])
+        pupil = np.intersect1d(pupil, v)
+        g = rest[pupil].mean(axis=0) - eye.centre
+        axes.append(g / np.linalg.norm(g))
+    # where each axis crosses the midline (x = 0)
+    for eye, g in zip(EYES, axes):
+        t = -eye.centre[0] / g[0]
+        meet = eye.centre + t * g
+        assert 40.0 < meet[2] < 90.0 and abs(meet[1] - eye.centre[1]) < 1.5
+
+
+# ------------------------------------------------------------------------------------------
+# reach of the AUs by region (units of E)
+
+
+def _d(face, rest, au_frame, code):
+    return (au_frame(code).points[0].astype(np.float64) - rest) / E
+
+
+def _gap(face, p, side="L"):
+    upper, lower = eye_slit_vertices(face, side)
+    return float(np.abs(p[upper, 1] - p[lower, 1]).max())
+
+
+def test_au12_lifts_the_cheek_and_pulls_the_corners_back(face, rest, au_frame):
+    lm = face.landmarks
+    d = _d(face, rest, au_frame, "12")
+    for side, sign in (("L", 1.0), ("R", -1.0)):
+        corner = d[lm[f"lip_corner_{side}"]]
+        assert corner[1] > 0.1 and sign * corner[0] > 0.05
+        assert corner[2] < -0.06                        # back along the teeth (was -0.02)
+        cheek = d[lm[f"cheek_{side}"]]
+        assert cheek[1] > 0.05                          # the apple of the cheek rises
+        assert d[lm[f"nose_wing_{side}"], 1] > 0.02     # and the skin beside the nose
+    # the smile moves the whole lower mid-face, not the corners alone
+    skin = face.mesh.part_vertices("skin")
+    moving = skin[np.linalg.norm(d[skin], axis=1) > 0.03]
+    assert np.ptp(rest[moving, 1]) > 0.75 * E
+
+
+def test_au6_narrows_the_eye_from_below_and_leaves_the_brows(face, rest, au_frame):
+    lm = face.landmarks
+    p = au_frame("6").points[0].astype(np.float64)
+    d = (p - rest) / E
+    assert (_gap(face, p) - _gap(face, rest)) / E < -0.03
+    for side in "LR":
+        assert d[lm[f"lid_lower_{side}"], 1] > 0.025
+        assert d[lm[f"cheekbone_{side}"], 1] > 0.05
+        for tag in ("inner", "mid", "outer"):
+            assert np.linalg.norm(d[lm[f"brow_{tag}_{side}"]]) < 0.01, tag
+
+
+@pytest.mark.parametrize("code", ["9", "10"])
+def test_au9_and_au10_lift_the_whole_upper_lip_and_the_alae(face, rest, au_frame, code):
+    lm = face.landmarks
+    d = _d(face, rest, au_frame, code)
+    assert d[lm["lip_upper"], 1] > 0.07                 # a scan: 0.13 E (was 0.04-0.07 E)
+    for side in "LR":
+        assert d[lm[f"nose_wing_{side}"], 1] > 0.08
+    assert d[lm["lip_lower"], 1] < 0.03                 # the lower lip stays
+
+
+def test_au2_lifts_the_outer_brow_without_opening_the_lids(face, rest, au_frame):
+    lm = face.landmarks
+    p = au_frame("2").points[0].astype(np.float64)
+    d = (p - rest) / E
+    assert d[lm["brow_outer_L"], 1] > 0.12
+    # a scan: 0.005 E (was 0.09 E)
+    assert abs(_gap(face, p) - _gap(face, rest)) / E < 0.01
+    assert abs(d[lm["lid_upper_L"], 1]) < 0.01
+
+
+def test_au4_moves_the_whole_brow_down_in_and_forward(face, rest, au_frame):
+    lm = face.landmarks
+    d = _d(face, rest, au_frame, "4")
+    for side, sign in (("L", 1.0), ("R", -1.0)):
+        for tag in ("inner", "mid", "outer"):
+            v = d[lm[f"brow_{tag}_{side}"]]
+            assert v[1] < -0.02 and sign * v[0] < 0.0 and v[2] > 0.0, (side, tag, v)
+        # the inner brow drops about 0.07 E (a scan's; it was 0.16 E)
+        assert -0.11 < d[lm[f"brow_inner_{side}"], 1] < -0.04
