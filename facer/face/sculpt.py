@@ -80,15 +80,30 @@ def _y_design(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _x_factor(x: np.ndarray, yd: np.ndarray):
-    """1 - a G H and its partial derivatives by x and by y_d."""
+    """1 - a G H and its partial derivatives by x and by y_d (G H < 1e-8 is taken as 0)."""
     a, ym, sm, wm = MOUTH_WIDEN
-    g = np.exp(-(((yd - ym) / sm) ** 2))
-    u = (x / wm) ** 4
-    h = np.exp(-u)
-    f = 1.0 - a * g * h
-    df_dx = a * g * h * 4.0 * u / np.where(x == 0.0, 1.0, x)
-    df_dy = a * h * g * 2.0 * (yd - ym) / sm ** 2
+    f, df_dx, df_dy = np.ones_like(x), np.zeros_like(x), np.zeros_like(x)
+    near = np.flatnonzero((np.abs(yd - ym) < 4.3 * sm) & (np.abs(x) < 2.0 * wm))
+    if near.size:
+        xs, t = x[near], (yd[near] - ym) / sm
+        u = (xs / wm) ** 4
+        gh = a * np.exp(-(t * t) - u)
+        f[near] = 1.0 - gh
+        df_dx[near] = gh * 4.0 * u / np.where(xs == 0.0, 1.0, xs)
+        df_dy[near] = gh * 2.0 * t / sm
     return f, df_dx, df_dy
+
+
+def _design(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """to_design(p) and design_jacobian(p) in one pass."""
+    yd, dy = _y_design(p[:, 1])
+    f, df_dx, df_dy = _x_factor(p[:, 0], yd)
+    q = np.stack([p[:, 0] * f, yd, p[:, 2]], axis=1)
+    a = np.abs(f + p[:, 0] * df_dx)      # d x_d / dx
+    b = np.abs(p[:, 0] * df_dy * dy)     # d x_d / dy
+    c = np.abs(dy)                       # d y_d / dy
+    # ||J||_2 <= sqrt(||J||_1 ||J||_inf) for J = [[a, b], [0, c]] (z is unchanged)
+    return q, np.maximum(np.sqrt(np.maximum(a, b + c) * np.maximum(a + b, c)), 1.0)
 
 
 def to_design(p: np.ndarray) -> np.ndarray:
@@ -104,11 +119,11 @@ def from_design(q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=np.float64)
     yd = q[:, 1]
     y = np.where((yd > _Y_LO) & (yd < _Y_HI), _Y_GUESS(np.clip(yd, _Y_LO, _Y_HI)), yd)
-    for _ in range(8):
+    for _ in range(5):
         v, dv = _y_design(y)
         y = y - (v - yd) / dv
     x = q[:, 0].copy()
-    for _ in range(8):
+    for _ in range(5):
         f, df_dx, _ = _x_factor(x, yd)
         x = x - (x * f - q[:, 0]) / (f + x * df_dx)
     return np.stack([x, y, q[:, 2]], axis=1)
@@ -117,14 +132,7 @@ def from_design(q: np.ndarray) -> np.ndarray:
 def design_jacobian(p: np.ndarray) -> np.ndarray:
     """(n,) an upper bound of the spectral norm of d to_design / dp (>= 1 where it matters):
     the field divided by it stays bounded by the true distance."""
-    p = np.asarray(p, dtype=np.float64)
-    yd, dy = _y_design(p[:, 1])
-    f, df_dx, df_dy = _x_factor(p[:, 0], yd)
-    a = np.abs(f + p[:, 0] * df_dx)      # d x_d / dx
-    b = np.abs(p[:, 0] * df_dy * dy)     # d x_d / dy
-    c = np.abs(dy)                       # d y_d / dy
-    # ||J||_2 <= sqrt(||J||_1 ||J||_inf) for J = [[a, b], [0, c]] (z is unchanged)
-    return np.maximum(np.sqrt(np.maximum(a, b + c) * np.maximum(a + b, c)), 1.0)
+    return _design(np.asarray(p, dtype=np.float64))[1]
 
 
 def _len(v: np.ndarray) -> np.ndarray:
@@ -167,8 +175,7 @@ def _mirror(p: np.ndarray) -> np.ndarray:
 
 def head_field(p: np.ndarray) -> np.ndarray:
     """The head-and-neck field. p : (n, 3) cm -> (n,) (negative inside)."""
-    face = np.asarray(p, dtype=np.float64)
-    p = to_design(face)
+    p, stretch = _design(np.asarray(p, dtype=np.float64))
     q = _mirror(p)
     y = q[:, 1]
 
@@ -269,4 +276,4 @@ def head_field(p: np.ndarray) -> np.ndarray:
     # under the chin: the soft tissue that rounds the angle between the chin and the throat
     submental = ellipsoid(p, (0.0, -12.0, 3.9), (2.3, 1.1, 1.6))
     d = smin(d, submental, 1.6)
-    return d / design_jacobian(face)
+    return d / stretch
