@@ -38,12 +38,12 @@ __all__ = ["Eye", "EYES", "LidState", "OPEN", "fissure_margins", "lid_positions"
 
 #: Lid margins rest this far outside the eyeball surface (cm).
 MARGIN_GAP = 0.035
-BETA_IN, BETA_OUT = -0.74, 1.28     # fissure ends (rad): inner and outer canthus
+BETA_IN, BETA_OUT = -0.72, 1.26     # fissure ends (rad): inner and outer canthus
 CORNER_IN, CORNER_OUT = -0.06, 0.07  # elevation of the canthi (outer higher: canthal tilt)
 UPPER_OPEN, LOWER_OPEN = 0.30, 0.45  # peak opening above / below the corner line (rad)
 MEET_DEPTH = 0.26                    # the closed lids meet this far below the corner line
 D_UP, D_LO = 1.4, 1.05                 # heights of the upper and lower lid (cm of arc)
-MARGIN_ROLL = 0.13                   # angular width of the margin that rests on the eyeball
+MARGIN_ROLL = 0.1                    # angular width of the margin that rests on the eyeball
 IRIS_ANGLE, PUPIL_ANGLE = 0.49, 0.19  # angular radii on the eyeball (rad)
 #: At rest the eyes fixate this point (cm): on the midline where the front camera of the
 #: renderer stands for the built-in face, so the gaze meets the viewer (vergence ~3 degrees).

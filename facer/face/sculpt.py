@@ -32,7 +32,7 @@ RAY_ORIGIN = np.array([0.0, -1.0, 0.0])
 #: Eyeball centres (left, right) and radii; the lids lie on a sphere of LID_RADIUS.
 EYE_CENTRES = np.array([[3.1, 1.0, 6.6], [-3.1, 1.0, 6.6]])
 EYE_RADIUS = 1.25
-LID_RADIUS = 1.42
+LID_RADIUS = 1.47
 
 
 # ------------------------------------------------------------------------------------------
@@ -220,7 +220,10 @@ def head_field(p: np.ndarray) -> np.ndarray:
     rho = _len((q - EYE_CENTRES[0]) / np.array([2.5, 2.1, 3.0]))
     w = 1.0 - np.clip((rho - 0.55) / 0.45, 0.0, 1.0)
     w = w * w * (3.0 - 2.0 * w)
-    d = d + w * (smin(lid, d + 0.6, 0.5) - d)
+    # (the orbit is sunk 0.6 cm above the eye and less below it, so the lower lid runs into
+    # the cheek without a dark trough)
+    inset = 0.6 - 0.3 * np.clip((EYE_CENTRES[0, 1] - 0.3 - y) / 0.8, 0.0, 1.0) ** 2
+    d = d + w * (smin(lid, d + inset, 0.5) - d)
     d = smin(d, lid, 0.6)
     # the medial canthus sits in a small recess beside the nose (the fissure reaches in to an
     # intercanthal width of about 3.3 cm)
