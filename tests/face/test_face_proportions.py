@@ -168,3 +168,20 @@ def test_au4_moves_the_whole_brow_down_in_and_forward(face, rest, au_frame):
             assert v[1] < -0.02 and sign * v[0] < 0.0 and v[2] > 0.0, (side, tag, v)
         # the inner brow drops about 0.07 E (a scan's; it was 0.16 E)
         assert -0.11 < d[lm[f"brow_inner_{side}"], 1] < -0.04
+
+
+def test_both_eyes_have_the_same_canthal_tilt(face, rest):
+    """The outer canthus sits 1-4 mm above the inner on both sides (the right eye's fissure was
+    once parameterised from its outer corner, tilting it the other way)."""
+    lm = face.landmarks
+    tilts = [rest[lm[f"eye_outer_{s}"], 1] - rest[lm[f"eye_inner_{s}"], 1] for s in "LR"]
+    for t in tilts:
+        assert 0.1 < t < 0.4
+    assert abs(tilts[0] - tilts[1]) < 0.02
+    upper_l, lower_l = eye_slit_vertices(face, "L")
+    upper_r, lower_r = eye_slit_vertices(face, "R")
+    # and the same fissure: the mirrored margins match
+    for a, b in ((upper_l, upper_r), (lower_l, lower_r)):
+        pa, pb = rest[a], rest[b] * np.array([-1.0, 1.0, 1.0])
+        oa, ob = np.argsort(pa[:, 0]), np.argsort(pb[:, 0])
+        assert np.abs(pa[oa] - pb[ob]).max() < 0.01
