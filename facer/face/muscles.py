@@ -437,10 +437,13 @@ MUSCLES: tuple[Muscle, ...] = (
            description="relaxed levator / orbicularis oculi: closes the eye (AU43, AU45, AU46)"),
     Muscle("levator_labii_alaeque_nasi",
            Compound((
-               LinearMuscle((0.85, 0.9, 8.9), (1.2, -4.9, 9.3), 2.3, zone=24.0, fall=1.8,
+               LinearMuscle((0.85, 0.9, 8.9), (1.2, -4.9, 9.3), 1.6, zone=24.0, fall=1.8,
                             tangential=0.7, bulge=0.25),
                LinearMuscle((0.45, -0.6, 9.4), (0.4, 2.6, 9.2), 0.35, zone=25.0, fall=1.0,
                             tangential=0.8),
+               # its lip slip lifts the upper lip beside the philtrum with the alae
+               LinearMuscle((1.5, -1.0, 8.7), (1.0, -6.0, 9.0), 0.7, zone=20.0, fall=1.0,
+                            tangential=0.7),
                LipAction(part_upper=0.4),
            )),
            gate="upper",
