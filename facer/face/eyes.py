@@ -23,6 +23,10 @@ within ``d_m`` of the margin it is drawn in to ``EYE_RADIUS + gap`` so the lid m
 the eyeball. Lids therefore never enter the eyeball: every lid vertex stays at
 ``r >= EYE_RADIUS + gap`` from E in every state. Closing follows the margins to the meet line
 ``alpha_meet(t)``; in-between shapes at several closures keep the blended lid on its sphere.
+
+At rest (:data:`OPEN`) the upper margin covers the top ~2 mm of the iris and the lower margin
+meets its lower edge; the lids are ``LID_RADIUS - EYE_RADIUS`` (2 mm) thick. The eyeballs' poles
+point at :data:`FIXATION`, so the rest gaze converges on the viewer.
 """
 
 from __future__ import annotations

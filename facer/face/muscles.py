@@ -26,7 +26,10 @@ Orbicularis oris and its neighbours act on the lips in the mouth frame: x across
 lip). Each action (pucker, funnel, tighten, press, suck, part) is written out in
 :class:`LipAction`.
 
-Every deformer is written for the subject's left; the right is the mirror image (the left
+Coordinates are the sculpt's design space (``sculpt.to_design``): the deformers act on the
+design-space skin and the moved points are mapped back to the face, so the muscles of the
+lower face follow its proportions. Every deformer is written for the subject's left; the right
+is the mirror image (the left
 deformer evaluated on the mirrored skin, its x displacement negated). A sided deformer is
 multiplied by a side mask ``S((x + 0.5) / 1.0)`` (zero 0.5 cm past the midline), so a
 one-sided action leaves the other half of the face still. A gate restricts deformers to one
