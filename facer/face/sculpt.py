@@ -173,6 +173,46 @@ def _mirror(p: np.ndarray) -> np.ndarray:
     return q
 
 
+def _front_features(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The face's front features blended into the field d: design-space points p (n, 3), their
+    mirror q, the field so far d (n,) -> (n,)."""
+    # the medial canthus sits in a small recess beside the nose (the fissure reaches in to an
+    # intercanthal width of about 3.3 cm)
+    canthus = ellipsoid(q, (1.72, 0.88, 8.62), (0.32, 0.24, 0.34))
+    d = smax(d, -canthus, 0.3)
+
+    # glabella, the prominence between the brows, and the nasion below it: the bridge of the
+    # nose starts in a saddle about 0.6 cm above the eyes (nasion-menton ~11.5 cm)
+    glabella = ellipsoid(p, (0.0, 2.85, 8.95), (1.5, 0.9, 0.6))
+    d = smin(d, glabella, 0.6)
+    nasion = capsule(p, (-0.9, 1.55, 9.62), (0.9, 1.55, 9.62), 0.32, 0.32)
+    d = smax(d, -nasion, 0.5)
+    # nose: bridge, tip, alae and the columella
+    bridge = capsule(q, (0.0, 1.7, 8.2), (0.0, -2.6, 10.45), 0.62, 0.7)
+    d = smin(d, bridge, 1.2)
+    tip = ellipsoid(q, (0.0, -2.95, 10.35), (0.95, 0.82, 0.95))
+    d = smin(d, tip, 0.7)
+    ala = ellipsoid(q, (1.05, -3.55, 9.2), (0.62, 0.58, 0.85))
+    d = smin(d, ala, 0.9)
+    # the alar-facial groove: wide and soft enough for the grid to follow (a narrow groove
+    # between two grid columns shades as a staircase)
+    crease = capsule(q, (1.95, -2.9, 8.95), (1.95, -4.15, 8.8), 0.2, 0.2)
+    d = smax(d, -crease, 0.6)
+
+    # lips: upper (with a cupid's bow) and lower, the philtrum groove between nose and lip
+    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.56, 0.2)
+    bow = ellipsoid(q, (0.42, -5.9, 9.2), (0.7, 0.5, 0.55))
+    upper = smin(upper, bow, 0.35)
+    lower = capsule(q, (0.0, -7.02, 8.98), (2.05, -6.6, 7.85), 0.66, 0.2)
+    lips = smin(upper, lower, 0.2)
+    d = smin(d, lips, 0.5)
+    philtrum = capsule(q, (0.0, -4.65, 9.63), (0.0, -5.35, 9.87), 0.3, 0.34)
+    d = smax(d, -philtrum, 0.45)
+    fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
+    d = smax(d, -fold, 0.9)
+    return d
+
+
 def head_field(p: np.ndarray) -> np.ndarray:
     """The head-and-neck field. p : (n, 3) cm -> (n,) (negative inside)."""
     p, stretch = _design(np.asarray(p, dtype=np.float64))
@@ -225,40 +265,11 @@ def head_field(p: np.ndarray) -> np.ndarray:
     inset = 0.6 - 0.3 * np.clip((EYE_CENTRES[0, 1] - 0.3 - y) / 0.8, 0.0, 1.0) ** 2
     d = d + w * (smin(lid, d + inset, 0.5) - d)
     d = smin(d, lid, 0.6)
-    # the medial canthus sits in a small recess beside the nose (the fissure reaches in to an
-    # intercanthal width of about 3.3 cm)
-    canthus = ellipsoid(q, (1.72, 0.88, 8.62), (0.32, 0.24, 0.34))
-    d = smax(d, -canthus, 0.3)
-
-    # glabella, the prominence between the brows, and the nasion below it: the bridge of the
-    # nose starts in a saddle about 0.6 cm above the eyes (nasion-menton ~11.5 cm)
-    glabella = ellipsoid(p, (0.0, 2.85, 8.95), (1.5, 0.9, 0.6))
-    d = smin(d, glabella, 0.6)
-    nasion = capsule(p, (-0.9, 1.55, 9.62), (0.9, 1.55, 9.62), 0.32, 0.32)
-    d = smax(d, -nasion, 0.5)
-    # nose: bridge, tip, alae and the columella
-    bridge = capsule(q, (0.0, 1.7, 8.2), (0.0, -2.6, 10.45), 0.62, 0.7)
-    d = smin(d, bridge, 1.2)
-    tip = ellipsoid(q, (0.0, -2.95, 10.35), (0.95, 0.82, 0.95))
-    d = smin(d, tip, 0.7)
-    ala = ellipsoid(q, (1.05, -3.55, 9.2), (0.62, 0.58, 0.85))
-    d = smin(d, ala, 0.9)
-    # the alar-facial groove: wide and soft enough for the grid to follow (a narrow groove
-    # between two grid columns shades as a staircase)
-    crease = capsule(q, (1.95, -2.9, 8.95), (1.95, -4.15, 8.8), 0.2, 0.2)
-    d = smax(d, -crease, 0.6)
-
-    # lips: upper (with a cupid's bow) and lower, the philtrum groove between nose and lip
-    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.56, 0.2)
-    bow = ellipsoid(q, (0.42, -5.9, 9.2), (0.7, 0.5, 0.55))
-    upper = smin(upper, bow, 0.35)
-    lower = capsule(q, (0.0, -7.02, 8.98), (2.05, -6.6, 7.85), 0.66, 0.2)
-    lips = smin(upper, lower, 0.2)
-    d = smin(d, lips, 0.5)
-    philtrum = capsule(q, (0.0, -4.65, 9.63), (0.0, -5.35, 9.87), 0.3, 0.34)
-    d = smax(d, -philtrum, 0.45)
-    fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
-    d = smax(d, -fold, 0.9)
+    # the features of the face's front (canthi, glabella, nose, lips) are evaluated in front
+    # of the face alone: each changes the field within its blend width (<= 1.2 cm) of its
+    # extent, and the box is larger than that by a margin, so the surface is the same
+    front = np.flatnonzero((p[:, 2] > 5.8) & (q[:, 0] < 4.3) & (y > -10.0) & (y < 6.2))
+    d[front] = _front_features(p[front], q[front], d[front])
 
     # ears: flattened, tilted ellipsoids with a hollow (the concha)
     ear_p = q - np.array([6.95, 0.0, -1.7])
