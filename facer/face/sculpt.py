@@ -42,7 +42,7 @@ LID_RADIUS = 1.47
 # (``facer.face.anthropometry``) while every feature, muscle and blob of the lower face keeps
 # its design-space coordinates::
 #
-#     y_d = Y(y)                                 monotone C1 (PCHIP through LOWER_FACE_KNOTS)
+#     y_d = Y(y)                   monotone C1 (piecewise cubic Hermite through LOWER_FACE_KNOTS)
 #     x_d = x (1 - a G(y_d) H(x)),  G = exp(-((y_d - y_m) / s_m)^2),  H = exp(-(x / w_m)^4)
 #
 # Y is the identity above the nose and down the neck; it brings the subnasale, stomion,
@@ -57,25 +57,54 @@ LOWER_FACE_KNOTS = ((0.0, 0.0), (-0.6, -0.6), (-1.2, -1.2), (-3.62, -3.88), (-5.
 MOUTH_WIDEN = (0.21, -6.6, 1.5, 3.8)   # a, y_m, s_m, w_m of the x map
 
 
-def _knots():
-    from scipy.interpolate import PchipInterpolator
+class _Pchip:
+    """Monotone piecewise-cubic Hermite interpolation through knots (x ascending): the
+    derivatives of Fritsch and Carlson (weighted harmonic means; three-point ends), as
+    ``scipy.interpolate.PchipInterpolator``, without importing scipy.interpolate at start-up."""
 
-    k = np.asarray(LOWER_FACE_KNOTS, float)[::-1]
-    return PchipInterpolator(k[:, 0], k[:, 1]), PchipInterpolator(k[:, 1], k[:, 0])
+    def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+        h, m = np.diff(x), np.diff(y) / np.diff(x)
+        d = np.zeros_like(y)
+        w1, w2 = 2.0 * h[1:] + h[:-1], h[1:] + 2.0 * h[:-1]
+        same = (np.sign(m[:-1]) == np.sign(m[1:])) & (m[:-1] != 0.0) & (m[1:] != 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d[1:-1] = np.where(same, (w1 + w2) / (w1 / m[:-1] + w2 / m[1:]), 0.0)
+        d[0], d[-1] = self._edge(h[0], h[1], m[0], m[1]), self._edge(h[-1], h[-2], m[-1], m[-2])
+        self.x, self.y, self.d, self.h = x, y, d, h
+
+    @staticmethod
+    def _edge(h0: float, h1: float, m0: float, m1: float) -> float:
+        d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        if np.sign(d) != np.sign(m0):
+            return 0.0
+        if np.sign(m0) != np.sign(m1) and abs(d) > 3.0 * abs(m0):
+            return 3.0 * m0
+        return float(d)
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Values and derivatives at t (inside the knots' range)."""
+        i = np.clip(np.searchsorted(self.x, t) - 1, 0, self.h.size - 1)
+        h = self.h[i]
+        u = (t - self.x[i]) / h
+        y0, y1, d0, d1 = self.y[i], self.y[i + 1], self.d[i] * h, self.d[i + 1] * h
+        u2, u3 = u * u, u * u * u
+        v = ((2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * d0 + (-2 * u3 + 3 * u2) * y1
+             + (u3 - u2) * d1)
+        dv = ((6 * u2 - 6 * u) * (y0 - y1) + (3 * u2 - 4 * u + 1) * d0 + (3 * u2 - 2 * u) * d1) / h
+        return v, dv
 
 
-_Y, _Y_GUESS = _knots()
+_KNOTS = np.asarray(LOWER_FACE_KNOTS, float)[::-1]
+_Y = _Pchip(_KNOTS[:, 0], _KNOTS[:, 1])
 _Y_LO, _Y_HI = LOWER_FACE_KNOTS[-1][0], LOWER_FACE_KNOTS[0][0]
-_DY = _Y.derivative()
 
 
 def _y_design(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Y(y) and Y'(y) for face heights y (n,)."""
-    inside = (y > _Y_LO) & (y < _Y_HI)
+    inside = np.flatnonzero((y > _Y_LO) & (y < _Y_HI))
     yd, dy = y.copy(), np.ones_like(y)
-    if inside.any():
-        yd[inside] = _Y(y[inside])
-        dy[inside] = _DY(y[inside])
+    if inside.size:
+        yd[inside], dy[inside] = _Y(y[inside])
     return yd, dy
 
 
@@ -118,8 +147,8 @@ def from_design(q: np.ndarray) -> np.ndarray:
     """The inverse of :func:`to_design` (Newton's method, to 1e-12 cm)."""
     q = np.asarray(q, dtype=np.float64)
     yd = q[:, 1]
-    y = np.where((yd > _Y_LO) & (yd < _Y_HI), _Y_GUESS(np.clip(yd, _Y_LO, _Y_HI)), yd)
-    for _ in range(5):
+    y = np.interp(yd, _KNOTS[:, 1], _KNOTS[:, 0])   # identity beyond the knots
+    for _ in range(6):
         v, dv = _y_design(y)
         y = y - (v - yd) / dv
     x = q[:, 0].copy()
