@@ -185,3 +185,27 @@ def test_both_eyes_have_the_same_canthal_tilt(face, rest):
         pa, pb = rest[a], rest[b] * np.array([-1.0, 1.0, 1.0])
         oa, ob = np.argsort(pa[:, 0]), np.argsort(pb[:, 0])
         assert np.abs(pa[oa] - pb[ob]).max() < 0.01
+
+
+def test_the_design_map_is_smooth_monotone_and_inverted_exactly():
+    """sculpt.to_design places the lower face's features: identity above the nose and down
+    the neck, monotone in between (no fold of the skin), inverted by from_design."""
+    from facer.face import sculpt
+
+    rng = np.random.default_rng(3)
+    p = rng.uniform([-8.0, -22.0, -10.0], [8.0, 14.0, 12.0], (20000, 3))
+    q = sculpt.to_design(p)
+    np.testing.assert_allclose(sculpt.from_design(q), p, atol=1e-9)
+    outside = (p[:, 1] >= 0.0) | (p[:, 1] <= -14.8)
+    np.testing.assert_array_equal(q[outside], p[outside])
+    # monotone: heights keep their order on every vertical line, widths on every row
+    ys = np.linspace(-16.0, 1.0, 800)
+    for x in (0.0, 1.5, 2.6, 4.0):
+        line = sculpt.to_design(np.stack([np.full_like(ys, x), ys, np.zeros_like(ys)], 1))
+        assert (np.diff(line[:, 1]) > 0.0).all()
+    xs = np.linspace(0.0, 8.0, 800)
+    for y in (-4.5, -5.85, -7.0):
+        row = sculpt.to_design(np.stack([xs, np.full_like(xs, y), np.zeros_like(xs)], 1))
+        assert (np.diff(row[:, 0]) > 0.0).all()
+    # the stretch bound the field is divided by stays modest (sphere tracing stays exact)
+    assert 1.0 <= sculpt.design_jacobian(p).min() and sculpt.design_jacobian(p).max() < 1.6
