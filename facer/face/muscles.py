@@ -475,7 +475,7 @@ MUSCLES: tuple[Muscle, ...] = (
                # the corners up, out and back along the muscle's line (the lips stretch back
                # over the teeth)
                LinearMuscle((5.6, -1.2, 4.2), (2.35, -6.7, 7.9), 1.75, zone=17.0, fall=1.5,
-                            tangential=0.3, bulge=0.3),
+                            tangential=0.15, bulge=0.3),
                # the cheek and the infraorbital triangle pushed up (the malar fat bunches
                # under the eye; the nasolabial fold deepens in front of it)
                LinearMuscle((4.9, 0.6, 6.6), (3.3, -2.7, 8.1), 0.7, zone=35.0, fall=1.6,
