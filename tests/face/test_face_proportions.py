@@ -209,3 +209,24 @@ def test_the_design_map_is_smooth_monotone_and_inverted_exactly():
         assert (np.diff(row[:, 0]) > 0.0).all()
     # the stretch bound the field is divided by stays modest (sphere tracing stays exact)
     assert 1.0 <= sculpt.design_jacobian(p).min() and sculpt.design_jacobian(p).max() < 1.6
+
+
+@pytest.mark.parametrize("code", ["12", "6+12", "12+25", "20"])
+def test_corners_pulled_back_stay_out_of_the_teeth(face, au_frame, code):
+    """A smile or a stretch pulls the lips back along the dental arch, never into a tooth
+    (superellipsoid |q / r|^3.2 summed < 1 inside)."""
+    from facer.face import mouth
+    from facer.face.build import geometry_of
+
+    g = geometry_of(face)
+    p_all = au_frame(code).points[0].astype(np.float64)
+    lining = next(index for decal, index in g.decals if decal.part == "mouth")
+    p = p_all[np.concatenate([face.mesh.part_vertices("skin"), lining])]
+    for upper in (True, False):
+        for (x, y, z), (w, h, t), turn, _ in mouth.tooth_row(g.mouth, upper):
+            for sx in (1.0, -1.0):
+                c, s = np.cos(sx * turn), np.sin(sx * turn)
+                rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+                q = (p - np.array([sx * x, y, z])) @ rot
+                inside = (np.abs(q / (0.5 * np.array([w, h, t]))) ** 3.2).sum(axis=1)
+                assert inside.min() > 1.0, f"{code}: skin inside the tooth at x={sx * x:.2f}"
