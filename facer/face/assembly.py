@@ -20,6 +20,7 @@ from facer.face import eyes as eyes_mod
 from facer.face import geometry as geo
 from facer.face import hair as hair_mod
 from facer.face import mouth as mouth_mod
+from facer.face import sculpt
 from facer.face.sculpt import LID_RADIUS
 
 __all__ = ["FaceGeometry", "assemble"]
@@ -85,11 +86,11 @@ class FaceGeometry:
 def _mouth_slit(grid: geo.Grid, raw: np.ndarray) -> tuple[int, int, int]:
     body = raw[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)
     j0 = grid.nu // 2  # phi = 0
-    col = body[:, j0]
+    col = sculpt.to_design(body[:, j0])  # found in the sculpt's design space
     rows = np.flatnonzero((col[:, 1] > -7.0) & (col[:, 1] < -5.9))
     # the lips' crease: the most recessed row between the lips
     r = int(rows[np.argmin(col[rows, 2])])
-    line = body[r]
+    line = sculpt.to_design(body[r])
     front = line[:, 2] > 4.0
     ja = int(np.argmin(np.where(front, np.abs(line[:, 0] + MOUTH_CORNER_X), np.inf)))
     jb = int(np.argmin(np.where(front, np.abs(line[:, 0] - MOUTH_CORNER_X), np.inf)))
@@ -101,7 +102,7 @@ def _eye_slit(grid: geo.Grid, raw: np.ndarray, eye: eyes_mod.Eye) -> tuple[int, 
     flat = body.reshape(-1, 3)
     alpha, beta, r = eye.local(flat)
     alpha, beta, r = (a.reshape(grid.nv, grid.nu + 1) for a in (alpha, beta, r))
-    near = r < 2.2
+    near = r < 2.6
     # the row crossing the gaze axis closest to the eye's horizontal
     score = np.where(near & (np.abs(beta) < 0.25), np.abs(alpha), np.inf)
     row = int(np.unravel_index(np.argmin(score), score.shape)[0])
@@ -124,7 +125,7 @@ def _relax_weight(grid: geo.Grid, raw: np.ndarray) -> np.ndarray:
     """(nv, nu + 1) where the grid is relaxed: where the rays graze the surface. The sides of
     the nose, its wings and their grooves (not the midline, whose rays meet the bridge and the
     tip squarely), and the underside of the brow over the upper lid (not the lid itself)."""
-    p = raw[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)
+    p = sculpt.to_design(raw[: grid.n_grid]).reshape(grid.nv, grid.nu + 1, 3)
     ax, y, z = np.abs(p[..., 0]), p[..., 1], p[..., 2]
     nose = (_smooth((2.7 - ax) / 0.6) * _smooth((ax - 0.35) / 0.45) * _smooth((y + 4.9) / 0.5)
             * _smooth((0.6 - y) / 0.8) * _smooth((z - 7.4) / 0.6))

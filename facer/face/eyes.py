@@ -23,6 +23,10 @@ within ``d_m`` of the margin it is drawn in to ``EYE_RADIUS + gap`` so the lid m
 the eyeball. Lids therefore never enter the eyeball: every lid vertex stays at
 ``r >= EYE_RADIUS + gap`` from E in every state. Closing follows the margins to the meet line
 ``alpha_meet(t)``; in-between shapes at several closures keep the blended lid on its sphere.
+
+At rest (:data:`OPEN`) the upper margin covers the top ~2 mm of the iris and the lower margin
+meets its lower edge; the lids are ``LID_RADIUS - EYE_RADIUS`` (2 mm) thick. The eyeballs' poles
+point at :data:`FIXATION`, so the rest gaze converges on the viewer.
 """
 
 from __future__ import annotations
@@ -34,17 +38,20 @@ import numpy as np
 from facer.face.sculpt import EYE_CENTRES, EYE_RADIUS, LID_RADIUS
 
 __all__ = ["Eye", "EYES", "LidState", "OPEN", "fissure_margins", "lid_positions",
-           "eyeball_mesh", "MARGIN_GAP"]
+           "eyeball_mesh", "gaze_rotation", "MARGIN_GAP", "FIXATION"]
 
 #: Lid margins rest this far outside the eyeball surface (cm).
 MARGIN_GAP = 0.035
-BETA_IN, BETA_OUT = -0.66, 1.05     # fissure ends (rad): inner and outer canthus
+BETA_IN, BETA_OUT = -0.72, 1.26     # fissure ends (rad): inner and outer canthus
 CORNER_IN, CORNER_OUT = -0.06, 0.07  # elevation of the canthi (outer higher: canthal tilt)
-UPPER_OPEN, LOWER_OPEN = 0.31, 0.38  # peak opening above / below the corner line (rad)
+UPPER_OPEN, LOWER_OPEN = 0.30, 0.45  # peak opening above / below the corner line (rad)
 MEET_DEPTH = 0.26                    # the closed lids meet this far below the corner line
 D_UP, D_LO = 1.4, 1.05                 # heights of the upper and lower lid (cm of arc)
-MARGIN_ROLL = 0.13                   # angular width of the margin that rests on the eyeball
+MARGIN_ROLL = 0.1                    # angular width of the margin that rests on the eyeball
 IRIS_ANGLE, PUPIL_ANGLE = 0.49, 0.19  # angular radii on the eyeball (rad)
+#: At rest the eyes fixate this point (cm): on the midline where the front camera of the
+#: renderer stands for the built-in face, so the gaze meets the viewer (vergence ~3 degrees).
+FIXATION = (0.0, 0.6, 62.0)
 
 
 def _smooth(x: np.ndarray) -> np.ndarray:
@@ -159,8 +166,10 @@ def lid_rig(eye: Eye, points: np.ndarray, side: np.ndarray, upper: np.ndarray,
     sa, sb, _ = eye.local(points[upper])
     order = np.argsort(sb)
     alpha_s = np.interp(beta0, sb[order], sa[order])
-    beta_in, beta_out = float(sb[0]), float(sb[-1])
-    shift = (CORNER_IN - float(sa[0]), CORNER_OUT - float(sa[-1]))
+    # the slit runs corner to corner along the grid (+x): inner to outer on the left eye,
+    # outer to inner on the right; the fissure is parameterised from the inner canthus
+    beta_in, beta_out = float(sb[order[0]]), float(sb[order[-1]])
+    shift = (CORNER_IN - float(sa[order[0]]), CORNER_OUT - float(sa[order[-1]]))
     r0 = np.linalg.norm(v[region], axis=1)
     return LidRig(eye, region, points[region].copy(), alpha0, beta0, r0, side[region],
                   alpha_s, beta_in, beta_out, shift)
@@ -200,8 +209,22 @@ def lid_positions(rig: LidRig, state: LidState) -> np.ndarray:
     return rig.eye.centre + v * (r_new / r)[:, None]
 
 
+def gaze_rotation(eye: Eye) -> np.ndarray:
+    """(3, 3) rotation taking +z to the rest gaze of ``eye`` (toward :data:`FIXATION`)."""
+    g = np.asarray(FIXATION, float) - eye.centre
+    g /= np.linalg.norm(g)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, g)
+    s, c = np.linalg.norm(axis), float(z @ g)
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
 def eyeball_mesh(eye: Eye, rings: int = 22, segments: int = 36):
-    """An eyeball with its pole on the gaze axis (+z).
+    """An eyeball with its pole on the rest gaze axis (toward :data:`FIXATION`).
 
     Returns points (k, 3), normals (k, 3), triangles (m, 3) local to the mesh, and
     {"pupil", "iris", "sclera"}: triangle indices of each part. Rings fall exactly on the
@@ -240,5 +263,6 @@ def eyeball_mesh(eye: Eye, rings: int = 22, segments: int = 36):
                                & (ring_angle <= IRIS_ANGLE + 1e-9)),
         "sclera": np.flatnonzero(ring_angle > IRIS_ANGLE + 1e-9),
     }
+    dirs = dirs @ gaze_rotation(eye).T
     points = eye.centre + EYE_RADIUS * dirs
     return points, dirs.copy(), tri, parts

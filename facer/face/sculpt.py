@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["head_field", "RAY_ORIGIN", "EYE_CENTRES", "EYE_RADIUS", "LID_RADIUS"]
+__all__ = ["head_field", "RAY_ORIGIN", "EYE_CENTRES", "EYE_RADIUS", "LID_RADIUS", "to_design",
+           "from_design", "design_jacobian"]
 
 #: Every skin vertex is where a ray from this point leaves the head.
 RAY_ORIGIN = np.array([0.0, -1.0, 0.0])
@@ -34,7 +35,136 @@ NECK_BASE = -21.5
 #: Eyeball centres (left, right) and radii; the lids lie on a sphere of LID_RADIUS.
 EYE_CENTRES = np.array([[3.1, 1.0, 6.6], [-3.1, 1.0, 6.6]])
 EYE_RADIUS = 1.25
-LID_RADIUS = 1.42
+LID_RADIUS = 1.47
+
+
+# ------------------------------------------------------------------------------------------
+# Proportions of the lower face. The features below the nose are sculpted in a design space
+# and placed on the face by a smooth map of heights (the field is evaluated at
+# ``to_design(p)``), so that the face's vertical thirds and mouth width meet adult norms
+# (``facer.face.anthropometry``) while every feature, muscle and blob of the lower face keeps
+# its design-space coordinates::
+#
+#     y_d = Y(y)                   monotone C1 (piecewise cubic Hermite through LOWER_FACE_KNOTS)
+#     x_d = x (1 - a G(y_d) H(x)),  G = exp(-((y_d - y_m) / s_m)^2),  H = exp(-(x / w_m)^4)
+#
+# Y is the identity above the nose and down the neck; it brings the subnasale, stomion,
+# pogonion and menton up (sn-me / n-sn and sn-sto / sn-me as in Farkas' tables; the mouth
+# 1.1 E below the eyes as on scanned heads). The x map widens the mouth (cheilion to
+# cheilion about 5.3 cm) without moving the cheeks' silhouette.
+
+#: (face y, design y) knots of Y (cm): identity at both ends.
+LOWER_FACE_KNOTS = ((0.0, 0.0), (-0.6, -0.6), (-1.2, -1.2), (-3.62, -3.88), (-5.25, -5.98),
+                    (-5.85, -6.58), (-6.45, -7.18), (-8.7, -9.52), (-9.9, -11.0), (-13.6, -13.6), (-14.2, -14.2),
+                    (-14.8, -14.8))
+MOUTH_WIDEN = (0.21, -6.6, 1.5, 3.8)   # a, y_m, s_m, w_m of the x map
+
+
+class _Pchip:
+    """Monotone piecewise-cubic Hermite interpolation through knots (x ascending): the
+    derivatives of Fritsch and Carlson (weighted harmonic means; three-point ends), as
+    ``scipy.interpolate.PchipInterpolator``, without importing scipy.interpolate at start-up."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+        h, m = np.diff(x), np.diff(y) / np.diff(x)
+        d = np.zeros_like(y)
+        w1, w2 = 2.0 * h[1:] + h[:-1], h[1:] + 2.0 * h[:-1]
+        same = (np.sign(m[:-1]) == np.sign(m[1:])) & (m[:-1] != 0.0) & (m[1:] != 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d[1:-1] = np.where(same, (w1 + w2) / (w1 / m[:-1] + w2 / m[1:]), 0.0)
+        d[0], d[-1] = self._edge(h[0], h[1], m[0], m[1]), self._edge(h[-1], h[-2], m[-1], m[-2])
+        self.x, self.y, self.d, self.h = x, y, d, h
+
+    @staticmethod
+    def _edge(h0: float, h1: float, m0: float, m1: float) -> float:
+        d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        if np.sign(d) != np.sign(m0):
+            return 0.0
+        if np.sign(m0) != np.sign(m1) and abs(d) > 3.0 * abs(m0):
+            return 3.0 * m0
+        return float(d)
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Values and derivatives at t (inside the knots' range)."""
+        i = np.clip(np.searchsorted(self.x, t) - 1, 0, self.h.size - 1)
+        h = self.h[i]
+        u = (t - self.x[i]) / h
+        y0, y1, d0, d1 = self.y[i], self.y[i + 1], self.d[i] * h, self.d[i + 1] * h
+        u2, u3 = u * u, u * u * u
+        v = ((2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * d0 + (-2 * u3 + 3 * u2) * y1
+             + (u3 - u2) * d1)
+        dv = ((6 * u2 - 6 * u) * (y0 - y1) + (3 * u2 - 4 * u + 1) * d0 + (3 * u2 - 2 * u) * d1) / h
+        return v, dv
+
+
+_KNOTS = np.asarray(LOWER_FACE_KNOTS, float)[::-1]
+_Y = _Pchip(_KNOTS[:, 0], _KNOTS[:, 1])
+_Y_LO, _Y_HI = LOWER_FACE_KNOTS[-1][0], LOWER_FACE_KNOTS[0][0]
+
+
+def _y_design(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Y(y) and Y'(y) for face heights y (n,)."""
+    inside = np.flatnonzero((y > _Y_LO) & (y < _Y_HI))
+    yd, dy = y.copy(), np.ones_like(y)
+    if inside.size:
+        yd[inside], dy[inside] = _Y(y[inside])
+    return yd, dy
+
+
+def _x_factor(x: np.ndarray, yd: np.ndarray):
+    """1 - a G H and its partial derivatives by x and by y_d (G H < 1e-8 is taken as 0)."""
+    a, ym, sm, wm = MOUTH_WIDEN
+    f, df_dx, df_dy = np.ones_like(x), np.zeros_like(x), np.zeros_like(x)
+    near = np.flatnonzero((np.abs(yd - ym) < 4.3 * sm) & (np.abs(x) < 2.0 * wm))
+    if near.size:
+        xs, t = x[near], (yd[near] - ym) / sm
+        u = (xs / wm) ** 4
+        gh = a * np.exp(-(t * t) - u)
+        f[near] = 1.0 - gh
+        df_dx[near] = gh * 4.0 * u / np.where(xs == 0.0, 1.0, xs)
+        df_dy[near] = gh * 2.0 * t / sm
+    return f, df_dx, df_dy
+
+
+def _design(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """to_design(p) and design_jacobian(p) in one pass."""
+    yd, dy = _y_design(p[:, 1])
+    f, df_dx, df_dy = _x_factor(p[:, 0], yd)
+    q = np.stack([p[:, 0] * f, yd, p[:, 2]], axis=1)
+    a = np.abs(f + p[:, 0] * df_dx)      # d x_d / dx
+    b = np.abs(p[:, 0] * df_dy * dy)     # d x_d / dy
+    c = np.abs(dy)                       # d y_d / dy
+    # ||J||_2 <= sqrt(||J||_1 ||J||_inf) for J = [[a, b], [0, c]] (z is unchanged)
+    return q, np.maximum(np.sqrt(np.maximum(a, b + c) * np.maximum(a + b, c)), 1.0)
+
+
+def to_design(p: np.ndarray) -> np.ndarray:
+    """Face points (n, 3) -> design-space points (n, 3) (see LOWER_FACE_KNOTS)."""
+    p = np.asarray(p, dtype=np.float64)
+    yd, _ = _y_design(p[:, 1])
+    f, _, _ = _x_factor(p[:, 0], yd)
+    return np.stack([p[:, 0] * f, yd, p[:, 2]], axis=1)
+
+
+def from_design(q: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`to_design` (Newton's method, to 1e-12 cm)."""
+    q = np.asarray(q, dtype=np.float64)
+    yd = q[:, 1]
+    y = np.interp(yd, _KNOTS[:, 1], _KNOTS[:, 0])   # identity beyond the knots
+    for _ in range(6):
+        v, dv = _y_design(y)
+        y = y - (v - yd) / dv
+    x = q[:, 0].copy()
+    for _ in range(5):
+        f, df_dx, _ = _x_factor(x, yd)
+        x = x - (x * f - q[:, 0]) / (f + x * df_dx)
+    return np.stack([x, y, q[:, 2]], axis=1)
+
+
+def design_jacobian(p: np.ndarray) -> np.ndarray:
+    """(n,) an upper bound of the spectral norm of d to_design / dp (>= 1 where it matters):
+    the field divided by it stays bounded by the true distance."""
+    return _design(np.asarray(p, dtype=np.float64))[1]
 
 
 def _len(v: np.ndarray) -> np.ndarray:
@@ -75,17 +205,58 @@ def _mirror(p: np.ndarray) -> np.ndarray:
     return q
 
 
+def _front_features(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The face's front features blended into the field d: design-space points p (n, 3), their
+    mirror q, the field so far d (n,) -> (n,)."""
+    # the medial canthus sits in a small recess beside the nose (the fissure reaches in to an
+    # intercanthal width of about 3.3 cm)
+    canthus = ellipsoid(q, (1.72, 0.88, 8.62), (0.32, 0.24, 0.34))
+    d = smax(d, -canthus, 0.3)
+
+    # glabella, the prominence between the brows, and the nasion below it: the bridge of the
+    # nose starts in a saddle about 0.6 cm above the eyes (nasion-menton ~11.5 cm)
+    glabella = ellipsoid(p, (0.0, 2.85, 8.95), (1.5, 0.9, 0.6))
+    d = smin(d, glabella, 0.6)
+    nasion = capsule(p, (-0.9, 1.55, 9.62), (0.9, 1.55, 9.62), 0.32, 0.32)
+    d = smax(d, -nasion, 0.5)
+    # nose: bridge, tip, alae and the columella
+    bridge = capsule(q, (0.0, 1.7, 8.2), (0.0, -2.6, 10.45), 0.62, 0.7)
+    d = smin(d, bridge, 1.2)
+    tip = ellipsoid(q, (0.0, -2.95, 10.35), (0.95, 0.82, 0.95))
+    d = smin(d, tip, 0.7)
+    ala = ellipsoid(q, (1.05, -3.55, 9.2), (0.62, 0.58, 0.85))
+    d = smin(d, ala, 0.9)
+    # the alar-facial groove: wide and soft enough for the grid to follow (a narrow groove
+    # between two grid columns shades as a staircase)
+    crease = capsule(q, (1.95, -2.9, 8.95), (1.95, -4.15, 8.8), 0.2, 0.2)
+    d = smax(d, -crease, 0.6)
+
+    # lips: upper (with a cupid's bow) and lower, the philtrum groove between nose and lip
+    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.56, 0.2)
+    bow = ellipsoid(q, (0.42, -5.9, 9.2), (0.7, 0.5, 0.55))
+    upper = smin(upper, bow, 0.35)
+    lower = capsule(q, (0.0, -7.02, 8.98), (2.05, -6.6, 7.85), 0.66, 0.2)
+    lips = smin(upper, lower, 0.2)
+    d = smin(d, lips, 0.5)
+    philtrum = capsule(q, (0.0, -4.65, 9.63), (0.0, -5.35, 9.87), 0.3, 0.34)
+    d = smax(d, -philtrum, 0.45)
+    fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
+    d = smax(d, -fold, 0.9)
+    return d
+
+
 def head_field(p: np.ndarray) -> np.ndarray:
     """The head-and-neck field. p : (n, 3) cm -> (n,) (negative inside)."""
-    p = np.asarray(p, dtype=np.float64)
+    p, stretch = _design(np.asarray(p, dtype=np.float64))
     q = _mirror(p)
+    y = q[:, 1]
 
     d = _cranium(p, q)
 
     # face mass (maxilla and cheeks) and the jaw
     mid = ellipsoid(p, (0.0, -2.0, 2.6), (5.6, 5.0, 6.4))
     d = smin(d, mid, 2.2)
-    cheek = ellipsoid(q, (4.1, -0.5, 5.2), (2.2, 1.5, 2.1))
+    cheek = ellipsoid(q, (4.1, -0.5, 5.2), (2.05, 1.5, 2.1))
     d = smin(d, cheek, 1.8)
     # the soft tissue over the cheekbone (malar fat) and the buccal fat pad under it
     malar = ellipsoid(q, (2.95, -2.4, 7.1), (1.95, 1.6, 1.35))
@@ -118,35 +289,18 @@ def head_field(p: np.ndarray) -> np.ndarray:
     rho = _len((q - EYE_CENTRES[0]) / np.array([2.5, 2.1, 3.0]))
     w = 1.0 - np.clip((rho - 0.55) / 0.45, 0.0, 1.0)
     w = w * w * (3.0 - 2.0 * w)
+    # (the orbit is sunk 0.35 cm and blended wide, so neither the hollow under the brow nor
+    # the lower lid's run into the cheek shades as a dark ring)
     d = d + w * (smin(lid, d + 0.35, 0.9) - d)
     d = smin(d, lid, 0.6)
-
-    # nose: bridge, tip, alae and the columella
-    bridge = capsule(q, (0.0, 1.7, 8.2), (0.0, -2.6, 10.45), 0.62, 0.7)
-    d = smin(d, bridge, 1.2)
-    tip = ellipsoid(q, (0.0, -2.95, 10.35), (0.95, 0.82, 0.95))
-    d = smin(d, tip, 0.7)
-    ala = ellipsoid(q, (1.05, -3.55, 9.2), (0.62, 0.58, 0.85))
-    d = smin(d, ala, 0.9)
-    # the alar-facial groove: wide and soft enough for the grid to follow (a narrow groove
-    # between two grid columns shades as a staircase)
-    crease = capsule(q, (1.95, -2.9, 8.95), (1.95, -4.15, 8.8), 0.2, 0.2)
-    d = smax(d, -crease, 0.6)
-
-    # lips: upper (with a cupid's bow) and lower, the philtrum groove between nose and lip
-    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.52, 0.2)
-    bow = ellipsoid(q, (0.42, -5.9, 9.2), (0.7, 0.5, 0.55))
-    upper = smin(upper, bow, 0.35)
-    lower = capsule(q, (0.0, -7.0, 8.95), (2.05, -6.6, 7.85), 0.6, 0.2)
-    lips = smin(upper, lower, 0.2)
-    d = smin(d, lips, 0.5)
-    philtrum = capsule(q, (0.0, -4.65, 9.63), (0.0, -5.35, 9.87), 0.3, 0.34)
-    d = smax(d, -philtrum, 0.45)
-    fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
-    d = smax(d, -fold, 0.9)
+    # the features of the face's front (canthi, glabella, nose, lips) are evaluated in front
+    # of the face alone: each changes the field within its blend width (<= 1.2 cm) of its
+    # extent, and the box is larger than that by a margin, so the surface is the same
+    front = np.flatnonzero((p[:, 2] > 5.8) & (q[:, 0] < 4.3) & (y > -10.0) & (y < 6.2))
+    d[front] = _front_features(p[front], q[front], d[front])
 
     # (the ears are their own meshes: ears.py)
-    return _neck(p, q, d)
+    return _neck(p, q, d) / stretch
 
 
 def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
