@@ -266,6 +266,10 @@ def head_field(p: np.ndarray) -> np.ndarray:
     # temples: the temporalis and its fat fill the hollow behind the orbit
     temple = ellipsoid(q, (5.15, 2.3, 3.4), (1.3, 2.1, 2.4))
     d = smin(d, temple, 2.0)
+    # the zygomatic arch, from the cheekbone back to the front of the ear: the face's widest
+    # point (bizygomatic width ~13.2 cm, Farkas) sits on it, in front of the temple
+    arch = capsule(q, (5.3, -0.6, 3.8), (5.95, -0.55, 0.0), 0.46, 0.46)
+    d = smin(d, arch, 1.2)
     # mandible: body from the jaw angle to the chin, ramus up to the ear
     body = capsule(q, (4.6, -7.2, -0.4), (1.9, -9.4, 5.3), 1.0, 1.05)
     ramus = capsule(q, (5.0, -1.6, -1.4), (4.7, -7.1, -0.6), 1.2, 1.05)
@@ -306,15 +310,15 @@ def head_field(p: np.ndarray) -> np.ndarray:
 def _cranium(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """The braincase. p : (n, 3) points, q : the same mirrored (|x|) -> (n,) field.
 
-    A vault (glabella to opisthocranion ~20 cm, vertex ~11.5 cm above the eyes), widened
+    A vault (glabella to opisthocranion ~20.5 cm, vertex ~11.5 cm above the eyes), widened
     over the parietal eminences (the head's greatest breadth, ~15 cm, above and behind the
     ears), the occipital curve bulging behind and tucking in above the nape, and the
     forehead: upright low down, curving back into the vault above the frontal eminences.
     """
-    vault = ellipsoid(p, (0.0, 4.0, -1.9), (7.0, 8.45, 9.2))
+    vault = ellipsoid(p, (0.0, 4.0, -1.75), (7.0, 8.45, 8.95))
     parietal = ellipsoid(q, (3.4, 6.4, -3.9), (4.05, 4.6, 5.0))
     d = smin(vault, parietal, 3.0)
-    occiput = ellipsoid(p, (0.0, 2.9, -7.3), (5.6, 5.3, 3.85))
+    occiput = ellipsoid(p, (0.0, 2.9, -6.85), (5.6, 5.3, 3.85))
     d = smin(d, occiput, 2.6)
     forehead = ellipsoid(p, (0.0, 4.4, 1.9), (5.9, 6.4, 6.9))
     d = smin(d, forehead, 2.5)

@@ -49,13 +49,22 @@ def test_hair_ears_and_corneas_have_their_materials(image_and_scene, face):
 
 
 def test_the_corneas_glint(image_and_scene, face):
-    """Each eye carries a small bright highlight over its dark iris (the key light on the
-    clear cornea): a few pixels near white, most of the iris dark."""
+    """Each eye carries a small bright highlight on its cornea (the key light, above right,
+    lands near the top of the iris, just under the upper lid that covers the iris' top): a
+    few pixels near white within the cornea's outline, most of it dark."""
     image, scene = image_and_scene
     L = lab(image)[..., 0]
+    from facer.face.cornea import CURVATURE
+    from facer.face.sculpt import EYE_RADIUS
+
     for side in "LR":
-        c = scene.project(face.mesh.points[face.landmarks[f"eye_{side}"]][None])[0]
-        iris = window(L, c, 4)
+        apex = face.mesh.points[face.landmarks[f"eye_{side}"]]
+        c = scene.project(apex[None])[0]
+        # the cornea's rim (radius ~ R sin(iris angle) ~ 0.6 cm) in pixels at the apex's depth
+        rim = scene.project((apex + [CURVATURE * EYE_RADIUS, 0.0, 0.0])[None])[0]
+        r = abs(rim[0] - c[0])
+        rows, cols = np.mgrid[0:L.shape[0], 0:L.shape[1]]
+        iris = L[np.hypot(cols - c[0], rows - c[1]) <= r]
         bright = iris > 85.0
         assert bright.any(), (side, iris.max())
         assert bright.mean() < 0.25 and np.median(iris) < 55.0, side
