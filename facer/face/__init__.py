@@ -24,10 +24,12 @@ MIN_RESOLUTION = 2_000
 MAX_RESOLUTION = 150_000
 
 
-def builtin_face(resolution: int | None = None):
+def builtin_face(resolution: int | None = None, identity=None):
     """The built-in face as a :class:`~facer.character.Character` (built once per resolution).
 
     resolution : approximate skin vertex count (default 18 000; 2 000 .. 150 000).
+    identity : who the face is (:mod:`facer.identity`): a name, FILE.toml, "random:SEED",
+        "key=value,...", a mapping or an Identity; None is the built-in face itself.
     """
     res = DEFAULT_RESOLUTION if resolution is None else resolution
     if isinstance(res, bool) or not isinstance(res, int):
@@ -37,6 +39,10 @@ def builtin_face(resolution: int | None = None):
 
         raise FacerError(f"builtin_face: expected a resolution in {MIN_RESOLUTION}.."
                          f"{MAX_RESOLUTION} skin vertices, got {res}")
+    if identity is not None:
+        from facer.identity import identity_face
+
+        return identity_face(identity, res)
     return _build(res)
 
 

@@ -1,0 +1,33 @@
+"""An identity space for the built-in face: many believable people on one topology and rig.
+
+    import facer
+    face = facer.builtin_face(identity="random:7")          # or "elder_woman", a TOML file,
+    face.identity                                            # "sex=0.8,age=60", a mapping
+    face.evaluate({"AU12": 0.8})                             # AUs act on every identity
+
+``params`` (the parameters, their ranges and meanings, specs, random identities), ``warp``
+(the landmark-driven space warp), ``apply`` (the warp over rest points, normals, morph targets,
+in-betweens, correctives, skeleton and landmarks; age at rest), ``appearance`` (colours of
+skin, lips, iris, brows and hair through materials; colour-science lazily) and ``cache``
+(identity faces by spec, in memory and on disk). Reference: docs/identity.md.
+"""
+
+from facer.identity.params import (PARAM_NAMES, PARAMS, Identity, Param, parse_spec,
+                                   random_identity, shipped_identities)
+
+__all__ = ["Identity", "Param", "PARAMS", "PARAM_NAMES", "parse_spec", "random_identity",
+           "shipped_identities", "identity_face", "apply_identity"]
+
+
+def apply_identity(face, identity, materials=None):
+    """``face`` as ``identity`` (see :mod:`facer.identity.apply`)."""
+    from facer.identity.apply import apply_identity as apply
+
+    return apply(face, parse_spec(identity), materials)
+
+
+def identity_face(identity, resolution: int | None = None):
+    """The built-in face as ``identity`` (a spec, see :func:`parse_spec`), cached."""
+    from facer.identity.cache import identity_face as build
+
+    return build(parse_spec(identity), resolution)

@@ -1,0 +1,216 @@
+"""Appearance of an identity: skin, lips, iris, brow and hair colours as part materials.
+
+Skin is a spectral two-layer model, computed with colour-science (imported lazily, only here,
+and only when the colours of an appearance are not in the on-disk cache)::
+
+    R(λ) = R_d(λ) · exp(-2 M μ_mel(λ) - melanin) · exp(-H μ_hb(λ))
+
+``R_d`` the bloodless dermis (0.35 .. 0.70, rising from 400 to 650 nm: carotene and bilirubin
+absorb blue), ``μ_mel = (λ / 500 nm)^-2`` eumelanin's absorption falling toward the red,
+passed twice through the epidermis with ``M = 0.04 + 1.5 melanin^1.3`` (plus a broadband share,
+``- melanin``), ``μ_hb`` oxyhaemoglobin's Soret band
+(415 nm) and Q bands (542, 577 nm) as Gaussians, ``H = 0.15 + 0.7 haemoglobin``. Reflectance is
+integrated under D65 with the CIE 1931 2° observer (``colour.sd_to_XYZ``) and converted to
+CIELAB and sRGB. The flush of a blush is the same skin with ``H + 1.2`` (more blood under the
+same melanin: a deep red on dark skin, pink on fair skin), and the lips are the skin with
+``0.7 M`` and ``H + 0.9``.
+
+The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (11)
+and kept in the render cache's folder; an identity's colours are a bilinear look-up and numpy
+CIELAB -> sRGB, so only the first identity on a machine imports colour-science.
+
+Every colour is calibrated in CIELAB so that the default identity gives the renderer's default
+materials exactly (``colour(p) + Lab_default - colour(p_default)``): appearance is continuous
+through the default face. Iris and hair colours are piecewise-linear in CIELAB through anchor
+colours (blue, green, hazel, brown, dark brown; platinum, blond, light brown, brown, black) with
+pheomelanin toward copper and greying with age (from 35: up to 90 % toward grey-white at 80).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+
+import numpy as np
+
+from facer.identity.params import PARAMS, Identity
+
+__all__ = ["materials_for", "colours_for", "SKIN_PART_NAMES", "DEFAULTS"]
+
+#: Mesh parts coloured as skin (the lips get their own colour).
+SKIN_PART_NAMES = ("skin", "face", "head", "ears", "neck", "body", "eyelids")
+
+#: The renderer's default colours (facer.render.shading.DEFAULT_MATERIALS) the default
+#: identity reproduces, sRGB 0..1.
+DEFAULTS = {
+    "skin": (0.80, 0.60, 0.50), "blush": (0.72, 0.20, 0.20), "lips": (0.74, 0.42, 0.40),
+    "iris": (0.33, 0.22, 0.13), "brows": (0.22, 0.15, 0.10), "eyelashes": (0.08, 0.06, 0.05),
+    "hair": (0.22, 0.15, 0.10),
+}
+DEFAULT_BLUSH_STRENGTH = 0.6
+_KEYS = ("skin", "flush", "lips", "iris", "brows", "eyelashes", "hair")
+_FORMAT = 1
+_IRIS = ((0.0, (0.36, 0.47, 0.58)), (0.3, (0.36, 0.42, 0.26)), (0.5, (0.45, 0.34, 0.18)),
+         (0.75, (0.33, 0.22, 0.13)), (1.0, (0.14, 0.08, 0.05)))
+_HAIR = ((0.0, (0.86, 0.80, 0.66)), (0.35, (0.66, 0.52, 0.33)), (0.6, (0.40, 0.28, 0.18)),
+         (0.75, (0.22, 0.15, 0.10)), (1.0, (0.06, 0.05, 0.05)))
+_COPPER = (0.55, 0.22, 0.10)
+_GREY = (0.80, 0.80, 0.78)
+_APPEARANCE = ("melanin", "haemoglobin", "iris", "hair_melanin", "hair_red", "age")
+_DEFAULT = {p.name: p.default for p in PARAMS}
+
+
+def _skin_reflectance(wl: np.ndarray, melanin: float, haemoglobin: float, extra_blood=0.0,
+                      melanin_share=1.0) -> np.ndarray:
+    M = melanin_share * (0.04 + 1.5 * melanin ** 1.3)
+    H = 0.15 + 0.7 * haemoglobin + extra_blood
+    t = np.clip((wl - 400.0) / 250.0, 0.0, 1.0)
+    dermis = 0.35 + 0.35 * t * t * (3 - 2 * t)
+    mu_mel = (wl / 500.0) ** -2.0
+
+    def g(c, w):
+        return np.exp(-0.5 * ((wl - c) / w) ** 2)
+
+    mu_hb = 6.0 * g(415, 17) + 0.9 * g(542, 14) + 1.0 * g(577, 11) + 0.03
+    return dermis * np.exp(-2.0 * M * mu_mel - melanin_share * melanin) * np.exp(-H * mu_hb)
+
+
+def _lab_of_reflectance(colour, wl: np.ndarray, R: np.ndarray) -> np.ndarray:
+    sd = colour.SpectralDistribution(dict(zip(wl.tolist(), R.tolist())))
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    xyz = colour.sd_to_XYZ(sd, cmfs, colour.SDS_ILLUMINANTS["D65"]) / 100.0
+    return colour.XYZ_to_Lab(xyz)
+
+
+_GRID_M = np.linspace(0.0, 1.0, 41)                 # melanin
+_GRID_H = np.linspace(0.0, 1.0, 11)                 # haemoglobin
+_SPECTRAL = (("skin", 0.0, 1.0), ("flush", 1.2, 1.0), ("lips", 0.9, 0.7))
+_ANCHORS = [c for _, c in _IRIS] + [c for _, c in _HAIR] + [
+    _COPPER, _GREY, DEFAULTS["skin"], DEFAULTS["blush"], DEFAULTS["lips"], DEFAULTS["iris"],
+    DEFAULTS["brows"], DEFAULTS["eyelashes"], DEFAULTS["hair"]]
+
+
+def _build_tables() -> np.ndarray:
+    import colour  # lazily: importing colour-science takes 1-3 s
+
+    wl = np.arange(380.0, 781.0, 5.0)
+    grids = np.empty((len(_SPECTRAL), len(_GRID_M), len(_GRID_H), 3))
+    for s, (_, blood, share) in enumerate(_SPECTRAL):
+        for i, m in enumerate(_GRID_M):
+            for j, h in enumerate(_GRID_H):
+                R = _skin_reflectance(wl, float(m), float(h), blood, share)
+                grids[s, i, j] = _lab_of_reflectance(colour, wl, R)
+    anchors = np.array([colour.XYZ_to_Lab(colour.sRGB_to_XYZ(np.array(c, float)))
+                        for c in _ANCHORS])
+    return np.concatenate([grids.ravel(), anchors.ravel()])
+
+
+@functools.lru_cache(maxsize=1)
+def _tables() -> tuple[np.ndarray, np.ndarray]:
+    """(spectral Lab grids (3, M, H, 3), anchor Labs (A, 3)): built once with colour-science,
+    then kept on disk (the render cache's folder)."""
+    from facer.render.cache import cache_file, load_array, save_array
+
+    size = len(_SPECTRAL) * len(_GRID_M) * len(_GRID_H) * 3 + 3 * len(_ANCHORS)
+    key = repr((_FORMAT, _GRID_M.size, _GRID_H.size, _SPECTRAL, _ANCHORS, _IRIS, _HAIR))
+    path = cache_file("identity-colours", hashlib.sha1(key.encode()), 20)
+    flat = load_array(path, (size,), np.float64)
+    if flat is None:
+        flat = _build_tables()
+        save_array(path, flat)
+    cut = size - 3 * len(_ANCHORS)
+    return (flat[:cut].reshape(len(_SPECTRAL), len(_GRID_M), len(_GRID_H), 3),
+            flat[cut:].reshape(-1, 3))
+
+
+def _bilinear(grid: np.ndarray, m: float, h: float) -> np.ndarray:
+    x = np.clip(m, 0, 1) * (len(_GRID_M) - 1)
+    y = np.clip(h, 0, 1) * (len(_GRID_H) - 1)
+    i, j = min(int(x), len(_GRID_M) - 2), min(int(y), len(_GRID_H) - 2)
+    fx, fy = x - i, y - j
+    return ((1 - fx) * (1 - fy) * grid[i, j] + fx * (1 - fy) * grid[i + 1, j]
+            + (1 - fx) * fy * grid[i, j + 1] + fx * fy * grid[i + 1, j + 1])
+
+
+def lab_to_srgb(lab: np.ndarray) -> np.ndarray:
+    """CIELAB (D65, 2°) ``(..., 3)`` -> sRGB 0..1 (the CIE and IEC 61966-2-1 formulas)."""
+    lab = np.asarray(lab, float)
+    fy = (lab[..., 0] + 16.0) / 116.0
+    f = np.stack([fy + lab[..., 1] / 500.0, fy, fy - lab[..., 2] / 200.0], axis=-1)
+    e = 6.0 / 29.0
+    xyz = np.where(f > e, f ** 3, 3 * e * e * (f - 4.0 / 29.0)) * np.array([0.95047, 1.0,
+                                                                               1.08883])
+    M = np.array([[3.2404542, -1.5371385, -0.4985314], [-0.9692660, 1.8760108, 0.0415560],
+                  [0.0556434, -0.2040259, 1.0572252]])
+    rgb = np.clip(xyz @ M.T, 0.0, 1.0)
+    return np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * rgb ** (1 / 2.4) - 0.055)
+
+
+def _raw_labs(v: dict) -> dict[str, np.ndarray]:
+    """CIELAB of every coloured part for appearance values ``v`` (before calibration)."""
+    grids, anchors = _tables()
+    out = {name: _bilinear(grids[s], v["melanin"], v["haemoglobin"])
+           for s, (name, _, _) in enumerate(_SPECTRAL)}
+    ni, nh = len(_IRIS), len(_HAIR)
+
+    def lerp(xs, labs, x):
+        return np.array([np.interp(x, xs, labs[:, k]) for k in range(3)])
+
+    out["iris"] = lerp([a for a, _ in _IRIS], anchors[:ni], v["iris"])
+    hair = lerp([a for a, _ in _HAIR], anchors[ni:ni + nh], v["hair_melanin"])
+    copper, grey_lab = anchors[ni + nh], anchors[ni + nh + 1]
+    hair = hair + v["hair_red"] * (1.0 - 0.6 * v["hair_melanin"]) * (copper - hair)
+    grey = 0.9 * float(np.clip((v["age"] - 35.0) / 45.0, 0.0, 1.0)) ** 1.3
+    out["hair"] = hair + grey * (grey_lab - hair)
+    out["brows"] = hair + 0.6 * grey * (grey_lab - hair)
+    lash = hair.copy()
+    lash[0] *= 0.5
+    out["eyelashes"] = lash
+    return out
+
+
+def _defaults_lab() -> dict[str, np.ndarray]:
+    _, anchors = _tables()
+    base = len(_IRIS) + len(_HAIR) + 2
+    names = ("skin", "blush", "lips", "iris", "brows", "eyelashes", "hair")
+    out = {k: anchors[base + i] for i, k in enumerate(names)}
+    out["flush"] = out["skin"] + DEFAULT_BLUSH_STRENGTH * (out.pop("blush") - out["skin"])
+    return out
+
+
+def colours_for(identity: Identity) -> dict[str, tuple[float, float, float]]:
+    """{"skin", "flush", "lips", "iris", "brows", "eyelashes", "hair": sRGB 0..1} of an
+    identity (calibrated so the default identity gives :data:`DEFAULTS`)."""
+    v = {k: float(identity[k]) for k in _APPEARANCE}
+    raw = _raw_labs(v)
+    ref = _raw_labs({k: _DEFAULT[k] for k in _APPEARANCE})
+    target = _defaults_lab()
+    out = {}
+    for k in _KEYS:
+        lab = raw[k] + target[k] - ref[k]
+        lab[0] = np.clip(lab[0], 1.0, 99.0)
+        out[k] = tuple(float(x) for x in lab_to_srgb(lab))
+    return out
+
+
+def colours_lab(identity: Identity) -> dict[str, np.ndarray]:
+    """The same colours as CIELAB (what the tests and docs measure)."""
+    v = {k: float(identity[k]) for k in _APPEARANCE}
+    raw, ref, target = _raw_labs(v), _raw_labs({k: _DEFAULT[k] for k in _APPEARANCE}), \
+        _defaults_lab()
+    return {k: raw[k] + target[k] - ref[k] for k in _KEYS}
+
+
+def materials_for(identity: Identity, parts) -> dict[str, dict]:
+    """{part: material keys} for the parts of a mesh (only parts it has). Skin parts carry the
+    skin colour and the identity's flush as their blush colour (full strength)."""
+    c = colours_for(identity)
+    out: dict[str, dict] = {}
+    for part in parts:
+        if part in SKIN_PART_NAMES:
+            out[part] = {"color": c["skin"], "blush_color": c["flush"], "blush_strength": 1.0}
+        elif part == "lips":
+            out[part] = {"color": c["lips"], "blush_color": c["flush"], "blush_strength": 0.5}
+        elif part in ("iris", "brows", "eyelashes", "hair"):
+            out[part] = {"color": c[part]}
+    return out
