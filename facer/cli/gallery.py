@@ -56,6 +56,9 @@ def register(subparsers) -> None:
                    help="a face file (.glb/.gltf, .skin, OBJ set); default: the built-in face")
     p.add_argument("--resolution", type=int, metavar="N",
                    help="skin vertices of the built-in face (default: its default)")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
     p.add_argument("--only", choices=("aus", "emotions"), help="make one of the two galleries")
     p.add_argument("--aus", metavar="LIST",
                    help="comma-separated AU keys to show (default: every AU the map defines)")
@@ -70,10 +73,10 @@ def _face(args):
     if args.face:
         from facer.io.faces import load_face
 
-        return load_face(args.face)
+        return load_face(args.face, args.identity)
     from facer.face import builtin_face
 
-    return builtin_face(args.resolution)
+    return builtin_face(args.resolution, identity=args.identity)
 
 
 def _au_keys(face, args) -> list[str]:

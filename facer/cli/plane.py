@@ -46,6 +46,9 @@ def register(subparsers) -> None:
                    help="a face file (.glb/.gltf, .skin, OBJ set); default: the built-in face")
     p.add_argument("--dir", metavar="DIR",
                    help="preset folder (default: $FACER_PRESETS, else presets/emotions)")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
     p.add_argument("--camera", default="front", metavar="VIEW",
                    help="front, three-quarter, profile or AZ,EL degrees (default: front)")
     p.add_argument("--aa", default="fxaa", choices=("none", "fxaa", "ssaa"),
@@ -254,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
     presets = load_presets(args.dir)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     say(f"facer plane: loading {args.face or 'the built-in face'} ...")
-    face = faces.load_face(args.face)
+    face = faces.load_face(args.face, args.identity)
     n = args.grid * args.grid
 
     def progress(i: int, total: int) -> None:

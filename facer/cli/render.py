@@ -58,6 +58,9 @@ def add_view_options(p: argparse.ArgumentParser, default_aa: str) -> None:
                    help=f"anti-aliasing: none, fxaa (a post pass, cheap) or ssaa (2x2 "
                    f"supersampling, best) (default: {default_aa})")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
 
 
 def parse_pose(text: str) -> dict[str, float]:
@@ -151,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     parse_camera(args.camera)  # fail before the (slower) face build
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
-    face = load_face(args.face)
+    face = load_face(args.face, args.identity)
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)

@@ -60,12 +60,15 @@ def face_kind(path: PathArg) -> tuple[str, Path]:
     return kind, p
 
 
-def load_face(path: PathArg | None = None):
-    """The :class:`~facer.character.Character` at ``path`` (see the module docstring)."""
+def load_face(path: PathArg | None = None, identity=None):
+    """The :class:`~facer.character.Character` at ``path`` (see the module docstring);
+    ``identity`` (a spec, :mod:`facer.identity`) picks who the built-in face is."""
     if path is None:
         from facer.face import builtin_face
 
-        return builtin_face()
+        return builtin_face(identity=identity)
+    if identity is not None:
+        raise FormatError("--identity applies to the built-in face, not to a face file", path)
     kind, p = face_kind(path)
     if kind == "gltf":
         from facer.io.gltf import load_gltf
