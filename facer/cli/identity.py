@@ -77,7 +77,8 @@ def register(subparsers) -> None:
         description=textwrap.dedent("""\
             Render identities of the built-in face side by side, each labelled with its
             name and its sex, age and skin: random ones (--count, --seed: random:SEED,
-            random:SEED+1, ...) or the shipped ones (--shipped), neutral or with an emotion
+            random:SEED+1, ...), the shipped ones (--shipped) or the ones given by
+            --identity SPEC (repeatable), neutral or with an emotion
             preset (--preset NAME), front view above a three-quarter view."""),
         epilog=textwrap.dedent("""\
             examples:
@@ -91,6 +92,8 @@ def register(subparsers) -> None:
     sheet.add_argument("--seed", type=int, default=0, metavar="S",
                        help="the first seed (default: 0)")
     sheet.add_argument("--shipped", action="store_true", help="show the named identities")
+    sheet.add_argument("--identity", action="append", default=[], metavar="SPEC",
+                       help="show this identity (repeatable; instead of random ones)")
     sheet.add_argument("--preset", metavar="NAME[:VARIANT]",
                        help="an emotion preset every face shows")
     sheet.add_argument("--resolution", type=int, metavar="N",
@@ -214,9 +217,10 @@ def run_sheet(args: argparse.Namespace) -> int:
     from facer.render import parse_size
 
     size = parse_size(args.size)
-    if args.shipped:
+    if args.shipped or args.identity:
         specs = [(name, load_identity_file(path)[0]) for name, path in
-                 shipped_identities().items()]
+                 shipped_identities().items()] if args.shipped else []
+        specs += [(spec, parse_spec(spec)) for spec in args.identity]
     else:
         if not 1 <= args.count <= 64:
             raise FacerError(f"--count: expected 1..64, got {args.count}")

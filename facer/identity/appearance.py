@@ -13,7 +13,7 @@ passed twice through the epidermis with ``M = 0.04 + 1.5 melanin^1.3`` (plus a b
 integrated under D65 with the CIE 1931 2° observer (``colour.sd_to_XYZ``) and converted to
 CIELAB and sRGB. The flush of a blush is the same skin with ``H + 1.2`` (more blood under the
 same melanin: a deep red on dark skin, pink on fair skin), and the lips are the skin with
-``0.7 M`` and ``H + 0.9``.
+``0.9 M`` and ``H + 0.9``.
 
 The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (11)
 and kept in the render cache's folder; an identity's colours are a bilinear look-up and numpy
@@ -84,7 +84,7 @@ def _lab_of_reflectance(colour, wl: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 _GRID_M = np.linspace(0.0, 1.0, 41)                 # melanin
 _GRID_H = np.linspace(0.0, 1.0, 11)                 # haemoglobin
-_SPECTRAL = (("skin", 0.0, 1.0), ("flush", 1.2, 1.0), ("lips", 0.9, 0.7))
+_SPECTRAL = (("skin", 0.0, 1.0), ("flush", 1.2, 1.0), ("lips", 0.9, 0.9))
 _ANCHORS = [c for _, c in _IRIS] + [c for _, c in _HAIR] + [
     _COPPER, _GREY, DEFAULTS["skin"], DEFAULTS["blush"], DEFAULTS["lips"], DEFAULTS["iris"],
     DEFAULTS["brows"], DEFAULTS["eyelashes"], DEFAULTS["hair"]]

@@ -18,9 +18,9 @@ its Jacobian determinant stays positive, a test checks). Three layers::
   (:func:`effective`).
 * ``A``: ``c + diag(sx, sy, sz) (p - c)`` about the eye line (head width, height).
 * Eyes: each eyeball must stay a sphere (it turns about its joint under the lids), so within
-  ``1.2`` eyeball radii of its centre the warp is the similarity
+  ``1.15`` eyeball radii of its centre the warp is the similarity
   ``S_e(p) = W(c_e) + s_e R_z(±tilt) (p - c_e)`` (``s_e`` the cube root of ``det J_W(c_e)``
-  times the eye-size factor), blended into ``W`` by a quintic smoothstep out to ``2.1`` radii.
+  times the eye-size factor), blended into ``W`` by a quintic smoothstep out to ``2.6`` radii.
 
 Normals go through the Jacobian: ``n' = cof(J) n / |cof(J) n|`` with ``J`` analytic (each
 term's gradient, the smoothstep's gradient). Numeric only (numpy).
@@ -50,27 +50,35 @@ def age_share(age: float) -> tuple[float, float]:
                                                                           0.0, 1.0))
 
 
+_OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
+            "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
+            "eye_size")
+
+
 def effective(identity: Identity) -> dict[str, float]:
-    """Regional amounts after sex, age and adiposity are folded in (what the terms use)."""
+    """Regional amounts after sex, age and adiposity are folded in (what the terms use), each
+    clipped to -1.5..1.5 (so the warp stays a diffeomorphism at every corner of the space)."""
     v = identity.values
     sex, adip = v["sex"], v["adiposity"]
     old, young = age_share(v["age"])
     e = dict(v)
-    e["brow_ridge"] = v["brow_ridge"] - 0.6 * sex
-    e["forehead_slope"] = v["forehead_slope"] - 0.4 * sex
-    e["cheekbones"] = v["cheekbones"] + 0.2 * sex - 0.2 * old
-    e["jaw_width"] = v["jaw_width"] - 0.5 * sex + 0.3 * adip
-    e["jaw_angle"] = v["jaw_angle"] - 0.5 * sex
-    e["chin"] = v["chin"] - 0.4 * sex
-    e["nose_length"] = v["nose_length"] - 0.3 * sex + 0.3 * old
-    e["nose_width"] = v["nose_width"] - 0.3 * sex + 0.25 * adip + 0.15 * old
-    e["nose_bridge"] = v["nose_bridge"] - 0.3 * sex
+    e["brow_ridge"] = v["brow_ridge"] - 0.9 * sex
+    e["forehead_slope"] = v["forehead_slope"] - 0.7 * sex
+    e["cheekbones"] = v["cheekbones"] + 0.4 * sex - 0.3 * old - 0.3 * adip
+    e["jaw_width"] = v["jaw_width"] - 0.8 * sex + 0.4 * adip
+    e["jaw_angle"] = v["jaw_angle"] - 0.7 * sex
+    e["chin"] = v["chin"] - 0.6 * sex
+    e["nose_length"] = v["nose_length"] - 0.5 * sex + 0.35 * old
+    e["nose_width"] = v["nose_width"] - 0.5 * sex + 0.3 * adip + 0.2 * old
+    e["nose_bridge"] = v["nose_bridge"] - 0.4 * sex
     e["nose_tip"] = v["nose_tip"] + 0.25 * sex - 0.35 * old
-    e["lip_fullness"] = v["lip_fullness"] + 0.35 * sex - 0.75 * old + 0.15 * young + 0.15 * adip
+    e["lip_fullness"] = v["lip_fullness"] + 0.6 * sex - 0.8 * old + 0.2 * young + 0.2 * adip
     e["lip_width"] = v["lip_width"] + 0.1 * adip - 0.1 * sex
-    e["eye_size"] = v["eye_size"] + 0.3 * sex - 0.15 * adip
-    e["head_width"] = v["head_width"] * (1.0 - 0.025 * sex + 0.025 * adip)
-    e["head_height"] = v["head_height"] * (1.0 - 0.025 * sex)
+    e["eye_size"] = v["eye_size"] + 0.5 * sex - 0.25 * adip
+    e["head_width"] = v["head_width"] * (1.0 - 0.03 * sex + 0.04 * adip)
+    e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
+    for name in _OFFSETS:
+        e[name] = float(np.clip(e[name], -1.5, 1.5))
     e["old"], e["young"] = old, young
     return e
 
@@ -117,25 +125,25 @@ class IdentityWarp:
         old, adip = e["old"], e["adiposity"]
         for s, sx in sides:
             if has(f"brow_mid_{s}"):
-                move(off(lm[f"brow_mid_{s}"], (0, 0.1, -0.3)), (1.6, 0.7, 1.4), (0, 0.05, 0.3),
+                move(off(lm[f"brow_mid_{s}"], (0, 0.1, -0.3)), (1.6, 0.7, 1.4), (0, 0.05, 0.45),
                      e["brow_ridge"])
             if has(f"cheekbone_{s}"):
                 cb = lm[f"cheekbone_{s}"]
-                move(cb, (1.5, 1.1, 1.6), (0.3 * sx, 0.1, 0.2), e["cheekbones"])
-                move(off(cb, (0.2 * sx, -2.2, -1.0)), (1.8, 1.8, 2.2), (0.35 * sx, -0.05, 0.18),
+                move(cb, (1.5, 1.1, 1.6), (0.45 * sx, 0.12, 0.3), e["cheekbones"])
+                move(off(cb, (0.2 * sx, -2.2, -1.0)), (1.9, 1.9, 2.3), (0.7 * sx, -0.1, 0.35),
                      adip)
                 move(off(cb, (-0.2 * sx, -1.8, -0.3)), (1.6, 1.4, 1.8), (0, -0.25, 0), old)
             if has(f"jaw_angle_{s}"):
                 ja = lm[f"jaw_angle_{s}"]
-                move(off(ja, (0, 0, 2.0)), (2.2, 2.2, 3.5), (0.45 * sx, 0, 0), e["jaw_width"])
-                move(ja, (1.8, 1.6, 2.2), (0.15 * sx, -0.35, -0.1), e["jaw_angle"])
+                move(off(ja, (0, 0, 2.0)), (2.2, 2.2, 3.5), (0.7 * sx, 0, 0), e["jaw_width"])
+                move(ja, (1.8, 1.6, 2.2), (0.25 * sx, -0.5, -0.15), e["jaw_angle"])
             if has(f"nose_wing_{s}"):
-                move(lm[f"nose_wing_{s}"], (0.8, 0.8, 1.0), (0.22 * sx, 0, 0), e["nose_width"])
+                move(lm[f"nose_wing_{s}"], (0.8, 0.8, 1.0), (0.35 * sx, 0, 0), e["nose_width"])
             if has(f"lip_corner_{s}"):
                 lc = lm[f"lip_corner_{s}"]
                 jowl = np.array([lc[0] * 1.8, lc[1] - 1.4 * u, lc[2] - 2.5 * u])
                 move(jowl, (1.6, 1.4, 2.0), (0.12 * sx, -0.35, 0), old)
-                move(off(jowl, (0.4 * sx, -0.3, -1.8)), (2.0, 1.6, 2.5), (0.3 * sx, -0.1, 0.1),
+                move(off(jowl, (0.4 * sx, -0.3, -1.8)), (2.0, 1.6, 2.5), (0.6 * sx, -0.2, 0.2),
                      adip)
             if has(f"brow_outer_{s}"):
                 move(lm[f"brow_outer_{s}"], (1.2, 0.8, 1.5), (0, -0.18, 0), old)
@@ -143,7 +151,7 @@ class IdentityWarp:
                 move(off(lm[f"lid_lower_{s}"], (0, -0.55, -0.1)), (0.9, 0.35, 0.7),
                      (0, -0.05, 0.13), old)
             if s in self.eyes:
-                move(self.eyes[s][0], (1.7, 1.5, 2.0), (0.25 * sx, 0, 0), e["eye_spacing"])
+                move(self.eyes[s][0], (2.6, 2.2, 2.6), (0.35 * sx, 0, 0), e["eye_spacing"])
             ears = [v for k, v in lm.items() if k.startswith("ear") and k.endswith(f"_{s}")]
             if ears:
                 ec = np.mean(ears, axis=0)
@@ -152,23 +160,23 @@ class IdentityWarp:
                      e["ear_protrusion"])
         if has("brow_inner_L", "brow_inner_R"):
             glabella = (lm["brow_inner_L"] + lm["brow_inner_R"]) / 2
-            move(glabella, (1.0, 0.7, 1.2), (0, 0, 0.28), e["brow_ridge"])
+            move(glabella, (1.0, 0.7, 1.2), (0, 0, 0.4), e["brow_ridge"])
             move(off(glabella, (0, 4.5, -1.5)), (5.0, 3.0, 3.5), (0, -0.1, -0.55),
                  e["forehead_slope"])
             if has("nose_tip"):
                 bridge = glabella + 0.45 * (lm["nose_tip"] - glabella)
                 move(bridge, (0.7, 1.3, 1.2), (0, 0, 0.25), e["nose_bridge"])
         if has("chin"):
-            move(off(lm["chin"], (0, -0.3, -0.5)), (1.6, 1.3, 1.6), (0, -0.25, 0.4), e["chin"])
+            move(off(lm["chin"], (0, -0.3, -0.5)), (1.6, 1.3, 1.6), (0, -0.35, 0.55), e["chin"])
             move(off(lm["chin"], (0, -1.6, -2.5)), (2.5, 1.2, 2.5), (0, -0.35, -0.1), old)
-            move(off(lm["chin"], (0, -2.0, -3.0)), (2.8, 1.4, 2.6), (0, -0.45, 0.25), adip)
+            move(off(lm["chin"], (0, -2.0, -3.0)), (2.8, 1.4, 2.6), (0, -0.8, 0.4), adip)
         if has("nose_tip"):
-            move(lm["nose_tip"], (1.3, 1.3, 1.6), (0, -0.3, 0.15), e["nose_length"])
+            move(lm["nose_tip"], (1.3, 1.3, 1.6), (0, -0.45, 0.22), e["nose_length"])
             move(lm["nose_tip"], (0.7, 0.7, 0.9), (0, 0.12, 0.18), e["nose_tip"])
         if has("stomion_upper"):
             st = lm["stomion_upper"]
-            scale(st, (1.5, 0.9, 1.0), st, (0, 0.22, 0), e["lip_fullness"])
-            move(st, (1.5, 0.9, 1.0), (0, 0, 0.12), e["lip_fullness"])
+            scale(st, (1.5, 0.9, 1.0), st, (0, 0.35, 0), e["lip_fullness"])
+            move(st, (1.5, 0.9, 1.0), (0, 0, 0.18), e["lip_fullness"])
             scale(st, (2.6, 1.3, 1.6), st, (0.10, 0, 0), e["lip_width"])
         a = e["asymmetry"]
         if has("brow_mid_L"):
@@ -200,10 +208,10 @@ class IdentityWarp:
             c, radius = self.eyes[s]
             c = np.asarray(c, float)
             J = self._plain(c[None], jac=True)[1][0]
-            k = np.cbrt(max(np.linalg.det(J), 1e-6)) * (1.0 + 0.07 * e["eye_size"])
-            th = sign * 0.09 * e["eye_tilt"]
+            k = np.cbrt(max(np.linalg.det(J), 1e-6)) * (1.0 + 0.10 * e["eye_size"])
+            th = sign * 0.14 * e["eye_tilt"]
             R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
-            self._eye.append((c, self._plain(c[None])[0], k * R, 1.2 * radius, 2.1 * radius))
+            self._eye.append((c, self._plain(c[None])[0], k * R, 1.15 * radius, 2.6 * radius))
 
     def numeric_jacobian(self, points: np.ndarray, h: float = 1e-4) -> np.ndarray:
         """(N, 3, 3) Jacobian by central differences (a check of :meth:`jacobian`)."""
