@@ -257,7 +257,8 @@ def run(args: argparse.Namespace) -> int:
     presets = load_presets(args.dir)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     say(f"facer plane: loading {args.face or 'the built-in face'} ...")
-    face = faces.load_face(args.face, args.identity)
+    face = (faces.load_face(args.face, identity=args.identity) if args.identity
+            else faces.load_face(args.face))
     n = args.grid * args.grid
 
     def progress(i: int, total: int) -> None:

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if not Path(args.clip).is_file():  # say so before the face takes seconds to build
         read_bytes(args.clip, "clip")
     say(f"facer play: loading {args.face or 'the built-in face'} ...")
-    face = load_face(args.face, args.identity)
+    face = load_face(args.face, identity=args.identity) if args.identity else load_face(args.face)
     clip = load_clip(args.clip, face)
     player = Player(face, clip, fps=args.fps)
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:

@@ -154,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     parse_camera(args.camera)  # fail before the (slower) face build
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
-    face = load_face(args.face, args.identity)
+    face = load_face(args.face, identity=args.identity) if args.identity else load_face(args.face)
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)

@@ -10,8 +10,8 @@ absorb blue), ``μ_mel = (λ / 500 nm)^-2`` eumelanin's absorption falling towar
 passed twice through the epidermis with ``M = 0.04 + 1.5 melanin^1.3`` (plus a broadband share,
 ``- melanin``), ``μ_hb`` oxyhaemoglobin's Soret band
 (415 nm) and Q bands (542, 577 nm) as Gaussians, ``H = 0.15 + 0.7 haemoglobin``. Reflectance is
-integrated under D65 with the CIE 1931 2° observer (``colour.sd_to_XYZ``) and converted to
-CIELAB and sRGB. The flush of a blush is the same skin with ``H + 1.2`` (more blood under the
+integrated under D65 with the CIE 1931 2° observer (colour-science's tabulated illuminant
+and colour matching functions at 5 nm) and converted to CIELAB and sRGB. The flush of a blush is the same skin with ``H + 1.2`` (more blood under the
 same melanin: a deep red on dark skin, pink on fair skin), and the lips are the skin with
 ``0.9 M`` and ``H + 0.9``.
 
@@ -49,7 +49,7 @@ DEFAULTS = {
 }
 DEFAULT_BLUSH_STRENGTH = 0.6
 _KEYS = ("skin", "flush", "lips", "iris", "brows", "eyelashes", "hair")
-_FORMAT = 1
+_FORMAT = 2
 _IRIS = ((0.0, (0.36, 0.47, 0.58)), (0.3, (0.36, 0.42, 0.26)), (0.5, (0.45, 0.34, 0.18)),
          (0.75, (0.33, 0.22, 0.13)), (1.0, (0.14, 0.08, 0.05)))
 _HAIR = ((0.0, (0.86, 0.80, 0.66)), (0.35, (0.66, 0.52, 0.33)), (0.6, (0.40, 0.28, 0.18)),
@@ -75,13 +75,6 @@ def _skin_reflectance(wl: np.ndarray, melanin: float, haemoglobin: float, extra_
     return dermis * np.exp(-2.0 * M * mu_mel - melanin_share * melanin) * np.exp(-H * mu_hb)
 
 
-def _lab_of_reflectance(colour, wl: np.ndarray, R: np.ndarray) -> np.ndarray:
-    sd = colour.SpectralDistribution(dict(zip(wl.tolist(), R.tolist())))
-    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
-    xyz = colour.sd_to_XYZ(sd, cmfs, colour.SDS_ILLUMINANTS["D65"]) / 100.0
-    return colour.XYZ_to_Lab(xyz)
-
-
 _GRID_M = np.linspace(0.0, 1.0, 41)                 # melanin
 _GRID_H = np.linspace(0.0, 1.0, 11)                 # haemoglobin
 _SPECTRAL = (("skin", 0.0, 1.0), ("flush", 1.2, 1.0), ("lips", 0.9, 0.9))
@@ -94,12 +87,15 @@ def _build_tables() -> np.ndarray:
     import colour  # lazily: importing colour-science takes 1-3 s
 
     wl = np.arange(380.0, 781.0, 5.0)
+    shape = colour.SpectralShape(380, 780, 5)
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(shape).values
+    d65 = colour.SDS_ILLUMINANTS["D65"].copy().align(shape).values
+    weights = cmfs * d65[:, None] / np.sum(cmfs[:, 1] * d65)                 # (L, 3)
     grids = np.empty((len(_SPECTRAL), len(_GRID_M), len(_GRID_H), 3))
     for s, (_, blood, share) in enumerate(_SPECTRAL):
-        for i, m in enumerate(_GRID_M):
-            for j, h in enumerate(_GRID_H):
-                R = _skin_reflectance(wl, float(m), float(h), blood, share)
-                grids[s, i, j] = _lab_of_reflectance(colour, wl, R)
+        R = np.array([[_skin_reflectance(wl, float(m), float(h), blood, share) for h in _GRID_H]
+                      for m in _GRID_M])                                     # (M, H, L)
+        grids[s] = colour.XYZ_to_Lab(R @ weights)
     anchors = np.array([colour.XYZ_to_Lab(colour.sRGB_to_XYZ(np.array(c, float)))
                         for c in _ANCHORS])
     return np.concatenate([grids.ravel(), anchors.ravel()])

@@ -1,0 +1,164 @@
+"""Identity faces: the warp, its Jacobian, and expressions that stay right on every face."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from facer.face.build import eye_slit_vertices, part_vertices
+from facer.identity import apply_identity, parse_spec, random_identity
+from facer.identity.apply import eye_centres, warp_of
+
+SEEDS = range(20)
+
+
+@pytest.fixture(scope="module")
+def people(base):
+    """20 random identities of the low-resolution face."""
+    return [apply_identity(base, random_identity(s)) for s in SEEDS]
+
+
+def _au(face, aus):
+    return face.evaluate(face.au_map.to_pose(aus, face.dofs)).points[0].astype(np.float64)
+
+
+def test_the_default_identity_is_the_built_in_face(base):
+    w = warp_of(base, parse_spec(None))
+    assert np.abs(w(base.mesh.points) - base.mesh.points).max() < 1e-12
+    face = apply_identity(base, parse_spec("default"))
+    assert np.abs(face.mesh.points - base.mesh.points).max() < 1e-12
+    assert np.abs(face.mesh.normals - base.mesh.normals).max() < 1e-9
+    for t0, t1 in zip(base.morphs.targets, face.morphs.targets):
+        assert np.abs(t0.positions - t1.positions).max(initial=0) < 1e-12
+
+
+def test_the_warp_is_smooth_and_folds_nothing(base):
+    p = base.mesh.points
+    for seed in SEEDS:
+        w = warp_of(base, random_identity(seed))
+        J = w.jacobian(p)
+        assert np.linalg.det(J).min() > 0.4, seed
+        sample = p[:: 23]
+        assert np.abs(w.jacobian(sample) - w.numeric_jacobian(sample)).max() < 1e-5
+    extreme = parse_spec("sex=-1,age=85,adiposity=1,lip_fullness=-1,eye_size=-1,jaw_width=1,"
+                         "chin=1,nose_length=1,head_height=1.1,head_width=0.9")
+    assert np.linalg.det(warp_of(base, extreme).jacobian(p)).min() > 0.3
+
+
+def test_identities_differ_and_normals_follow(base, people):
+    p0 = base.mesh.points
+    moves = [np.abs(f.mesh.points - p0).max() for f in people]
+    assert min(moves) > 0.2
+    a, b = people[0].mesh.points, people[1].mesh.points
+    assert np.abs(a - b).max() > 0.2
+    for f in people[:3]:
+        n = f.mesh.normals
+        assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-6)
+        # a normal stays perpendicular to its triangles' edges after the warp
+        tri = f.mesh.triangles[f.mesh.parts["skin"]]
+        e = f.mesh.points[tri[:, 1]] - f.mesh.points[tri[:, 0]]
+        e /= np.linalg.norm(e, axis=1, keepdims=True)
+        dots = np.abs(np.einsum("ij,ij->i", e, n[tri[:, 0]]))
+        dots0 = np.abs(np.einsum("ij,ij->i", (base.mesh.points[tri[:, 1]] - p0[tri[:, 0]]) /
+                                 np.linalg.norm(p0[tri[:, 1]] - p0[tri[:, 0]], axis=1)[:, None],
+                                 base.mesh.normals[tri[:, 0]]))
+        assert np.median(dots) < np.median(dots0) + 0.02
+
+
+def test_joints_and_landmarks_move_with_the_face(base, people):
+    for face in people[:5]:
+        w = warp_of(base, face.identity)
+        world = face.skeleton.bind_world()[:, :3, 3]
+        assert np.allclose(world, w(base.skeleton.bind_world()[:, :3, 3]), atol=1e-9)
+        rest = face.evaluate(None).points[0]
+        assert np.abs(rest - face.mesh.points).max() < 1e-4  # skinning at rest is the identity
+        assert face.landmarks == base.landmarks
+
+
+@pytest.mark.parametrize("key", ["AU1", "AU4", "AU9", "AU12", "AU15", "AU20", "AU24", "AU43"])
+def test_each_au_moves_only_its_region_on_every_identity(base, people, key):
+    rest0 = base.evaluate(None).points[0].astype(np.float64)
+    d0 = np.linalg.norm(_au(base, {key: 1.0}) - rest0, axis=1)
+    region = d0 > 2e-5
+    for face in people:
+        rest = face.evaluate(None).points[0].astype(np.float64)
+        d = np.linalg.norm(_au(face, {key: 1.0}) - rest, axis=1)
+        assert d[~region].max(initial=0) < 5e-5, (key, face.identity.name)
+        # and it moves its region about as far as on the built-in face
+        assert 0.6 < d[region].max() / d0[region].max() < 1.6, (key, face.identity.name)
+
+
+def test_au43_closes_the_lids_of_every_identity(base, people):
+    for face in people:
+        closed = _au(face, {"AU43": 1.0})
+        rest = face.evaluate(None).points[0].astype(np.float64)
+        centres = eye_centres(face)
+        skin = face.mesh.part_vertices("skin")
+        for side in "LR":
+            up, lo = eye_slit_vertices(base, side)        # the same topology
+            gap0 = np.linalg.norm(rest[up] - rest[lo], axis=1).max()
+            gap = np.linalg.norm(closed[up] - closed[lo], axis=1).max()
+            assert gap0 > 0.6 and gap < 0.02 * gap0, (face.identity.name, side, gap0, gap)
+            c, r = centres[side]
+            eye = part_vertices(base, f"eye_{side}")
+            radius = np.linalg.norm(face.mesh.points[eye] - c, axis=1).max()
+            for pts in (rest, closed, _au(face, {"AU43": 0.5})):
+                assert np.linalg.norm(pts[skin] - c, axis=1).min() >= radius - 1e-3, \
+                    (face.identity.name, side)
+
+
+def test_au26_and_au27_open_the_jaw_of_every_identity(base, people):
+    lm = base.landmarks
+    up, lo = lm["stomion_upper"], lm["stomion_lower"]
+    teeth_lower = part_vertices(base, "teeth_lower")
+    for face in people:
+        rest = face.evaluate(None).points[0].astype(np.float64)
+        assert np.linalg.norm(rest[up] - rest[lo]) < 0.02  # the lips still meet at rest
+        g26 = np.linalg.norm(np.diff(_au(face, {"AU26": 1.0})[[up, lo]], axis=0))
+        p27 = _au(face, {"AU27": 1.0})
+        g27 = np.linalg.norm(p27[up] - p27[lo])
+        assert g26 > 1.2 and g27 > g26 + 0.8, face.identity.name
+        assert (p27[teeth_lower, 1] - rest[teeth_lower, 1]).mean() < -0.8
+
+
+def test_au12_pulls_the_corners_up_and_out_on_every_identity(people):
+    for face in people:
+        rest = face.evaluate(None).points[0]
+        d = _au(face, {"AU12": 1.0}) - rest
+        for side, sx in (("L", 1), ("R", -1)):
+            c = face.landmarks[f"lip_corner_{side}"]
+            assert d[c, 1] > 0.2 and d[c, 0] * sx > 0.1, face.identity.name
+
+
+def test_age_adds_lines_at_rest(base):
+    young = apply_identity(base, parse_spec("age=25"))
+    old = apply_identity(base, parse_spec("age=80"))
+    wy = young.evaluate(None).channel("wrinkle")[0]
+    wo = old.evaluate(None).channel("wrinkle")[0]
+    assert wy.max() == 0.0 and 0.3 < wo.max() <= 0.6
+    lm = base.landmarks
+    p = base.mesh.points
+    forehead = (p[:, 1] > p[lm["brow_mid_L"], 1] + 1.0) & (p[:, 2] > 6) & (np.abs(p[:, 0]) < 3)
+    assert wo[forehead].mean() > 0.1 and wo[p[:, 2] < 0].max() < 0.01  # the face, not the back
+    # thinner lips with age: the red of the lips is lower
+    a = old.mesh.points[lm["lip_upper"], 1] - old.mesh.points[lm["lip_lower"], 1]
+    b = young.mesh.points[lm["lip_upper"], 1] - young.mesh.points[lm["lip_lower"], 1]
+    assert a < b - 0.1
+
+
+def test_cached_identity_loads_the_same_face(base, monkeypatch):
+    from facer.identity import cache
+
+    identity = random_identity(3)
+    cache._identity_face.cache_clear()
+    built = cache.identity_face(identity, 4000)
+    assert cache.cache_path(identity, 4000).exists()
+    cache._identity_face.cache_clear()
+    monkeypatch.setattr("facer.identity.apply.apply_identity",
+                        lambda *a: pytest.fail("the cached face was rebuilt"))
+    loaded = cache.identity_face(identity, 4000)
+    assert loaded is not built and loaded.identity.values == identity.values
+    pose = {"AU12": 0.7, "AU26": 0.5, "AU43": 0.6, "jaw.rx": 0.2}
+    a, b = built.evaluate(pose), loaded.evaluate(pose)
+    assert np.abs(a.points - b.points).max() == 0.0 and np.abs(a.normals - b.normals).max() == 0
+    assert loaded.mesh.materials == built.mesh.materials
