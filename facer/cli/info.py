@@ -28,6 +28,9 @@ def register(subparsers) -> None:
     p.add_argument("file", nargs="?", metavar="FILE", help="face file or folder (default: the "
                    "built-in face)")
     p.add_argument("--json", action="store_true", help="print the description as JSON")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
     p.add_argument("--all", action="store_true",
                    help="list every target and joint (default: the first 24 of each)")
     p.set_defaults(func=run)
@@ -55,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.file is None:
         print("facer info: building the built-in face ...", file=sys.stderr)
-    face = load_face(args.file)
+    face = load_face(args.file, identity=args.identity) if args.identity else load_face(args.file)
     info = describe_face(face, face_animations(args.file))
     info["file"] = args.file or "(built-in face)"
     if args.json:
@@ -72,6 +75,9 @@ def run(args: argparse.Namespace) -> int:
         _wrap("DOFs", f"{info['dofs']}"),
         _wrap("joints", f"{len(info['joints'])}: {_names(info['joints'], limit)}"),
     ]
+    if "identity" in info:
+        lines.append(_wrap("identity", f"{info['identity']['name']}: " + (", ".join(
+            f"{k}={v:.3g}" for k, v in info["identity"]["changed"].items()) or "default")))
     n_aus = len({k.rstrip('LR') for k in info["aus"]})
     if face.au_map is None:
         lines.append(_wrap("AUs", "none (no AU map: targets are not ARKit-named and the face "

@@ -19,6 +19,8 @@ The face gets ``face.identity`` (the :class:`~facer.identity.params.Identity`). 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from facer.character import Character, Mesh
@@ -94,10 +96,11 @@ def _lookup(t: MorphTarget, idx: np.ndarray, attr: str) -> np.ndarray:
 
 
 def combination_indices(morphs: MorphSet, combo: Combination) -> np.ndarray:
-    """(s,) vertices of a corrective's warped shape: its own and its drivers'."""
+    """(s,) vertices of a corrective's warped shape: its own, and those every driver moves
+    (where a single driver acts alone the warped corrective is exactly zero)."""
     dense = {t.name: t for t in morphs.targets}
-    return np.unique(np.concatenate([combo.shape.indices]
-                                    + [dense[d].indices for d in combo.drivers]))
+    shared = functools.reduce(np.intersect1d, [dense[d].indices for d in combo.drivers])
+    return np.union1d(combo.shape.indices, shared)
 
 
 def apply_identity(face: Character, identity: Identity, materials: dict | None = None
@@ -147,10 +150,11 @@ def apply_identity(face: Character, identity: Identity, materials: dict | None =
         idx, dp, dn = deltas[nt + ni + k]
         for d in combo.drivers:
             didx, ddp, ddn = warped[d]
-            where = np.searchsorted(idx, didx)
-            dp[where] -= ddp
+            where = np.minimum(np.searchsorted(didx, idx), len(didx) - 1)
+            hit = didx[where] == idx
+            dp[hit] -= ddp[where[hit]]
             if ddn is not None:
-                dn[where] -= ddn
+                dn[hit] -= ddn[where[hit]]
 
     offsets = None
     if face.skeleton is not None:

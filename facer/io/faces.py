@@ -103,7 +103,8 @@ def describe_face(character, animations=()) -> dict:
     Keys: ``name``, ``vertices``, ``triangles``, ``parts`` {part: triangles}, ``targets``
     (names), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
     bilateral keys first), ``aus_missing`` (catalogue AUs it cannot play), ``animations``
-    [{name, channels, span}].
+    [{name, channels, span}], and for a face with an identity ``identity`` {name, values,
+    changed}.
     """
     from facer.facs import AU_CATALOGUE
 
@@ -117,7 +118,7 @@ def describe_face(character, animations=()) -> dict:
             served.extend(k for k in (f"{key}L", f"{key}R") if k in au_map)
         else:
             missing.append(key)
-    return {
+    info = {
         "name": character.name,
         "vertices": int(character.mesh.n_vertices),
         "triangles": int(len(character.mesh.triangles)),
@@ -130,3 +131,8 @@ def describe_face(character, animations=()) -> dict:
         "animations": [{"name": a.name, "channels": len(a.channels),
                         "span": tuple(float(x) for x in a.span)} for a in animations],
     }
+    identity = getattr(character, "identity", None)
+    if identity is not None:
+        info["identity"] = {"name": identity.name, "values": dict(identity.values),
+                            "changed": identity.changed()}
+    return info
