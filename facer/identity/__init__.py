@@ -9,7 +9,8 @@
 (the landmark-driven space warp), ``apply`` (the warp over rest points, normals, morph targets,
 in-betweens, correctives, skeleton and landmarks; age at rest), ``appearance`` (colours of
 skin, lips, iris, brows and hair through materials; colour-science lazily) and ``cache``
-(identity faces by spec, in memory and on disk). Reference: docs/identity.md.
+(identity faces by spec, in memory and on disk), ``morph`` (a DOF morphing one identity into
+another). Reference: docs/identity.md.
 """
 
 from facer.identity.params import (PARAM_NAMES, PARAMS, Identity, Param, parse_spec,
@@ -27,7 +28,15 @@ def apply_identity(face, identity, materials=None):
 
 
 def identity_face(identity, resolution: int | None = None):
-    """The built-in face as ``identity`` (a spec, see :func:`parse_spec`), cached."""
+    """The built-in face as ``identity`` (a spec, see :func:`parse_spec`), cached; a spec
+    ``"A>B"`` gives face A with the DOF ``identity_morph`` morphing it into B
+    (:mod:`facer.identity.morph`)."""
     from facer.identity.cache import identity_face as build
 
+    if isinstance(identity, str) and ">" in identity:
+        from facer.identity.morph import identity_morph
+
+        first, _, second = identity.partition(">")
+        return identity_morph(build(parse_spec(first), resolution),
+                              build(parse_spec(second), resolution))
     return build(parse_spec(identity), resolution)

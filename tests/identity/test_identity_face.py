@@ -162,3 +162,23 @@ def test_cached_identity_loads_the_same_face(base, monkeypatch):
     a, b = built.evaluate(pose), loaded.evaluate(pose)
     assert np.abs(a.points - b.points).max() == 0.0 and np.abs(a.normals - b.normals).max() == 0
     assert loaded.mesh.materials == built.mesh.materials
+
+
+def test_a_dof_morphs_one_identity_into_another(base):
+    from facer.identity.morph import identity_morph
+    from facer.io.clips import load_clip
+    from facer.player import Player
+
+    a, b = apply_identity(base, random_identity(1)), apply_identity(base, random_identity(2))
+    both = identity_morph(a, b)
+    pose = {"AU12": 1.0, "AU43": 1.0}
+    for m, ref in ((0.0, a), (1.0, b)):
+        got = both.evaluate({**pose, "identity_morph": m}).points[0]
+        assert np.abs(got - ref.evaluate(pose).points[0]).max() < 1e-4
+    half = both.evaluate({**pose, "identity_morph": 0.5}).points[0]
+    mid = 0.5 * (a.evaluate(pose).points[0] + b.evaluate(pose).points[0])
+    assert np.abs(half - mid).max() < 1e-3            # AUs interpolate with the face
+    clip = load_clip("clips/ageing_smile.toml", both)
+    pose = Player(both, clip).pose_at(np.array([0.0, 3.0, 5.9]))
+    m = pose.values[:, list(pose.names).index("identity_morph")]
+    assert m[0] == 0.0 and 0.2 < m[1] < 0.8 and m[2] == 1.0

@@ -1,0 +1,65 @@
+"""A DOF that morphs one identity into another: ``identity_morph`` (0: the first, 1: the
+second), animated by clips like any DOF.
+
+All identities share one topology, rig and AU map, so the morph is morph targets::
+
+    identity_morph          rest points, normals and rest channels (age lines): B - A
+    <target>*identity_morph a corrective for every AU target k (product activation):
+                            d_k^B - d_k^A, so AU k on the morphed face is
+                            w_k (d_k^A + m (d_k^B - d_k^A)): the expression is interpolated
+                            with the face it acts on
+
+What stays the first identity's: the joints (pivots of jaw, eyes, neck), skin weights, the
+in-between shapes of the lids and the antagonist correctives (their differences between two
+identities are millimetres), and the materials (colours are read when a scene is built).
+Spec form: ``"A>B"`` (each side any identity spec), e.g.
+``facer play clips/ageing_smile.toml --identity "young_woman>old_woman"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from facer.character import Character, Mesh
+from facer.dof import DOF, DOFSet
+from facer.errors import FacerError
+from facer.morph import Combination, MorphSet, MorphTarget
+
+__all__ = ["identity_morph", "MORPH_DOF"]
+
+MORPH_DOF = "identity_morph"
+_TOL = 1e-6
+
+
+def identity_morph(a: Character, b: Character, name: str = MORPH_DOF) -> Character:
+    """``a`` with a DOF ``name`` (0..1) that morphs it into ``b`` (same topology and targets)."""
+    ma, mb = a.morphs, b.morphs
+    if ma.n_vertices != mb.n_vertices or ma.names != mb.names:
+        raise FacerError(f"identity morph: expected two faces with the same vertices and "
+                         f"targets, got {ma.n_vertices} / {mb.n_vertices} vertices")
+    channels = {c: mb.base_channels[:, i] - ma.base_channels[:, i]
+                for i, c in enumerate(ma.channel_names)}
+    morph = MorphTarget.from_dense(name, ma.base_points, mb.base_points, ma.base_normals,
+                                   mb.base_normals, channels, tol=_TOL)
+    combos = list(ma.combinations)
+    for ta, tb in zip(ma.targets, mb.targets):
+        dn = None
+        if ta.normals is not None:
+            dn = tb.normals - ta.normals
+        shape = MorphTarget(f"{ta.name}*{name}", ta.indices, tb.positions - ta.positions, dn)
+        combos.append(Combination(shape.name, (ta.name, name), shape))
+    base_channels = {c: ma.base_channels[:, i] for i, c in enumerate(ma.channel_names)}
+    morphs = MorphSet(ma.base_points, ma.base_normals, list(ma.targets) + [morph],
+                      base_channels, ma.inbetweens, combos)
+    from facer.rig import Rig
+
+    rig = a.rig
+    dofs = DOFSet(list(rig.dofs) + [DOF(name, 0.0, 0.0, 1.0, "morph")])
+    new_rig = Rig(dofs, rig.groups, rig.named_expressions(),
+                  {**rig.morph_bindings, name: name}, rig.joint_bindings)
+    m = a.mesh
+    mesh = Mesh(m.points, m.normals, m.triangles, m.uv, m.parts, m.materials)
+    out = Character(a.name, mesh, morphs, a.skeleton, a.skin, new_rig, a.au_map, a.landmarks)
+    out.identity = getattr(a, "identity", None)
+    out.identity_target = getattr(b, "identity", None)
+    return out
