@@ -1,13 +1,13 @@
 """Identity build and cached-load times at the default resolution, measured in one run.
 
-    python bench/identity.py [--resolution N] [--count K]
+    python bench/identity.py [--resolution N] [--count K] [--frames F]
 
 Prints, for K random identities: the time to build each new identity over the (already built)
 face, the time to load it again from the on-disk cache (a fresh in-memory cache), and their
 ratio; the time of a 30-frame evaluation of the built-in face and of an identity face, and
 of rendering frames of the built-in face and of three identities (identity never slows
-evaluation or rendering: the ratios should be about 1). Times are wall-clock seconds on this machine, now; compare
-the ratios, not the absolute numbers.
+evaluation or rendering: the ratios should be about 1). Times are wall-clock seconds on this
+machine, now; compare the ratios, not the absolute numbers.
 """
 
 from __future__ import annotations

@@ -73,7 +73,9 @@ def _face(args):
     if args.face:
         from facer.io.faces import load_face
 
-        return load_face(args.face, identity=args.identity) if args.identity else load_face(args.face)
+        if args.identity:
+            return load_face(args.face, identity=args.identity)
+        return load_face(args.face)
     from facer.face import builtin_face
 
     return builtin_face(args.resolution, identity=args.identity)

@@ -11,9 +11,9 @@ passed twice through the epidermis with ``M = 0.04 + 1.5 melanin^1.3`` (plus a b
 ``- melanin``), ``μ_hb`` oxyhaemoglobin's Soret band
 (415 nm) and Q bands (542, 577 nm) as Gaussians, ``H = 0.15 + 0.7 haemoglobin``. Reflectance is
 integrated under D65 with the CIE 1931 2° observer (colour-science's tabulated illuminant
-and colour matching functions at 5 nm) and converted to CIELAB and sRGB. The flush of a blush is the same skin with ``H + 1.2`` (more blood under the
-same melanin: a deep red on dark skin, pink on fair skin), and the lips are the skin with
-``0.9 M`` and ``H + 0.9``.
+and colour matching functions at 5 nm) and converted to CIELAB and sRGB. The flush of a blush
+is the same skin with ``H + 1.2`` (more blood under the same melanin: a deep red on dark skin,
+pink on fair skin), and the lips are the skin with ``0.9 M`` and ``H + 0.9``.
 
 The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (11)
 and kept in the render cache's folder; an identity's colours are a bilinear look-up and numpy

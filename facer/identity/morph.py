@@ -18,8 +18,6 @@ Spec form: ``"A>B"`` (each side any identity spec), e.g.
 
 from __future__ import annotations
 
-import numpy as np
-
 from facer.character import Character, Mesh
 from facer.dof import DOF, DOFSet
 from facer.errors import FacerError

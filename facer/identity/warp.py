@@ -288,7 +288,8 @@ class IdentityWarp:
             if jac:
                 db = 30.0 * t * t * (t - 1.0) ** 2 / (r1 - r0)               # d b / d(-dist)
                 grad_b = -db[:, None] * rel[near] / np.maximum(dist[near], 1e-12)[:, None]
-                J[near] += b[:, None, None] * (M[None] - J[near]) + gap[:, :, None] * grad_b[:, None, :]
+                J[near] += (b[:, None, None] * (M[None] - J[near])
+                            + gap[:, :, None] * grad_b[:, None, :])
             w[near] += b[:, None] * gap
         return (w, J) if jac else w
 
