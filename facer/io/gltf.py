@@ -1147,6 +1147,10 @@ def write_glb(path: PathArg, character, animations: Iterable[WeightsAnimation]
     if target_names:
         gl_mesh["weights"] = [float(w) for w in rest]
         gl_mesh["extras"] = {"targetNames": target_names}
+    identity = getattr(character, "identity", None)
+    if identity is not None:  # who the built-in face is (facer.identity)
+        gl_mesh.setdefault("extras", {})["identity"] = {"name": identity.name,
+                                                        **identity.values}
     gl_anims = []
     for anim in animations:
         unknown = [k for k in anim.channels if k not in target_names]

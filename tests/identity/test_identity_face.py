@@ -182,3 +182,35 @@ def test_a_dof_morphs_one_identity_into_another(base):
     pose = Player(both, clip).pose_at(np.array([0.0, 3.0, 5.9]))
     m = pose.values[:, list(pose.names).index("identity_morph")]
     assert m[0] == 0.0 and 0.2 < m[1] < 0.8 and m[2] == 1.0
+
+
+def test_au24_presses_the_lips_no_deeper_than_on_the_built_in_face(base, people):
+    from facer.face.build import geometry_of
+
+    up, lo = geometry_of(base).skin.slit_vertices("mouth")
+
+    def crossing(face):  # how far the upper lip margin goes below the lower one (cm)
+        p = _au(face, {"AU24": 1.0})
+        return float(-(p[up, 1] - p[lo, 1]).min())
+
+    ref = crossing(base)
+    for face in people:
+        assert crossing(face) < ref + 0.03, face.identity.name
+
+
+def test_identity_travels_with_a_gltf_export(base, tmp_path):
+    import json
+
+    from facer.io.faces import describe_face
+    from facer.io.gltf import write_glb
+
+    face = apply_identity(base, random_identity(5))
+    assert describe_face(face)["identity"]["changed"] == face.identity.changed()
+    path = tmp_path / "person.glb"
+    with pytest.warns(UserWarning, match="no place for"):  # correctives, skeleton: not in glTF
+        write_glb(path, face)
+    data = path.read_bytes()
+    length = int.from_bytes(data[12:16], "little")
+    doc = json.loads(data[20:20 + length])
+    extras = doc["meshes"][0]["extras"]["identity"]
+    assert extras["name"] == "random:5" and extras["age"] == face.identity["age"]

@@ -174,9 +174,12 @@ def test_the_example_clips():
     names = {p.stem for p in CLIPS}
     assert {"blink", "smile", "emotion_tour", "surprise_to_fear", "speech",
             "head_turn"} <= names
-    face = facer.builtin_face()
+    built_in = facer.builtin_face()
     for path in CLIPS:
         clip = load_clip(path)
+        # a clip that morphs identities plays on an identity morph ("A>B", facer.identity)
+        morphs = any(c.target == "identity_morph" for c in clip.channels)
+        face = facer.builtin_face(identity="redhead>old_man") if morphs else built_in
         assert path.read_text().startswith("#")              # each documents itself
         with warnings.catch_warnings():
             warnings.simplefilter("error")                   # every AU served by the face
