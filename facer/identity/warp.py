@@ -178,6 +178,10 @@ class IdentityWarp:
             scale(st, (1.5, 0.9, 1.0), st, (0, 0.35, 0), e["lip_fullness"])
             move(st, (1.5, 0.9, 1.0), (0, 0, 0.18), e["lip_fullness"])
             scale(st, (2.6, 1.3, 1.6), st, (0.10, 0, 0), e["lip_width"])
+            if has("lip_upper"):
+                for sx in (1.0, -1.0):   # the bow's peaks: the vermilion border beside the philtrum
+                    peak = off(lm["lip_upper"], (0.42 * sx, 0.12, -0.05))
+                    move(peak, (0.3, 0.25, 0.5), (0, 0.09, 0.03), e["cupid_bow"])
         a = e["asymmetry"]
         if has("brow_mid_L"):
             move(lm["brow_mid_L"], (1.5, 1.0, 1.5), (0, 0.12, 0), a)
