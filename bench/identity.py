@@ -48,11 +48,11 @@ def main() -> int:
     builds, loads = [], []
     for seed in range(args.count):
         identity = random_identity(seed)
-        cache._identity_face.cache_clear()
+        cache.clear_memory()
         t = time.perf_counter()
         face = cache.identity_face(identity, res)
         builds.append(time.perf_counter() - t)
-        cache._identity_face.cache_clear()
+        cache.clear_memory()
         t = time.perf_counter()
         cache.identity_face(identity, res)
         loads.append(time.perf_counter() - t)

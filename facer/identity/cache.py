@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import functools
 import hashlib
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
 
 from facer.identity.params import Identity
 
-__all__ = ["identity_face", "cache_path", "source_digest"]
+__all__ = ["identity_face", "cache_path", "source_digest", "clear_memory"]
 
 _FORMAT = 1
 
@@ -92,8 +93,16 @@ def _unpack(base, identity: Identity, flat: np.ndarray):
                     offsets, channels)
 
 
-@functools.lru_cache(maxsize=8)
-def _identity_face(identity_digest: str, identity: Identity, resolution: int):
+_MEMORY: OrderedDict[tuple[str, int], object] = OrderedDict()
+_KEEP = 8
+
+
+def clear_memory() -> None:
+    """Forget the identity faces kept in this process (the disk cache stays)."""
+    _MEMORY.clear()
+
+
+def _build(identity: Identity, resolution: int):
     from facer.face import builtin_face
     from facer.identity.apply import apply_identity
     from facer.render.cache import save_array
@@ -106,7 +115,7 @@ def _identity_face(identity_digest: str, identity: Identity, resolution: int):
         try:
             flat = np.load(path, allow_pickle=False)
         except (OSError, ValueError):
-            flat = None
+            flat = None                 # a damaged entry is rebuilt
         if flat is not None and flat.ndim == 1:
             face = _unpack(base, identity, flat)
             if face is not None:
@@ -118,8 +127,17 @@ def _identity_face(identity_digest: str, identity: Identity, resolution: int):
 
 def identity_face(identity: Identity, resolution: int | None = None):
     """The built-in face at ``resolution`` as ``identity`` (the default identity: the
-    built-in face itself)."""
+    built-in face itself); the last 8 are kept in memory, keyed by their values."""
     from facer.face import DEFAULT_RESOLUTION
 
     res = DEFAULT_RESOLUTION if resolution is None else int(resolution)
-    return _identity_face(identity.digest(), identity, res)
+    key = (identity.digest(), res)
+    face = _MEMORY.get(key)
+    if face is None:
+        face = _build(identity, res)
+        _MEMORY[key] = face
+        while len(_MEMORY) > _KEEP:
+            _MEMORY.popitem(last=False)
+    else:
+        _MEMORY.move_to_end(key)
+    return face

@@ -150,14 +150,15 @@ def test_cached_identity_loads_the_same_face(base, monkeypatch):
     from facer.identity import cache
 
     identity = random_identity(3)
-    cache._identity_face.cache_clear()
+    cache.clear_memory()
     built = cache.identity_face(identity, 4000)
     assert cache.cache_path(identity, 4000).exists()
-    cache._identity_face.cache_clear()
+    cache.clear_memory()
     monkeypatch.setattr("facer.identity.apply.apply_identity",
                         lambda *a: pytest.fail("the cached face was rebuilt"))
     loaded = cache.identity_face(identity, 4000)
     assert loaded is not built and loaded.identity.values == identity.values
+    assert cache.identity_face(random_identity(3), 4000) is loaded   # in memory by its values
     pose = {"AU12": 0.7, "AU26": 0.5, "AU43": 0.6, "jaw.rx": 0.2}
     a, b = built.evaluate(pose), loaded.evaluate(pose)
     assert np.abs(a.points - b.points).max() == 0.0 and np.abs(a.normals - b.normals).max() == 0
