@@ -79,8 +79,8 @@ def main() -> int:
                                         for s in range(3)]
         frames = base.evaluate({"AU12": np.linspace(0, 1, args.frames)})
         per = {}
-        for _ in range(2):                      # interleaved rounds: load hits all alike
-            for name, f in faces:
+        for r in range(2):                      # interleaved rounds, the order reversed
+            for name, f in (faces if r == 0 else faces[::-1]):
                 frames = f.evaluate({"AU12": np.linspace(0, 1, args.frames)})
                 with Scene(f, size=(320, 240), aa="none") as scene:
                     scene.render(frames[0])
