@@ -199,7 +199,8 @@ def colours_lab(identity: Identity) -> dict[str, np.ndarray]:
 
 def materials_for(identity: Identity, parts) -> dict[str, dict]:
     """{part: material keys} for the parts of a mesh (only parts it has). Skin parts carry the
-    skin colour and the identity's flush as their blush colour (full strength)."""
+    skin colour and the identity's flush as their blush colour (full strength); brows thin
+    with age (their opacity falls from 1 at 30 to 0.6 at 85)."""
     c = colours_for(identity)
     out: dict[str, dict] = {}
     for part in parts:
@@ -209,4 +210,8 @@ def materials_for(identity: Identity, parts) -> dict[str, dict]:
             out[part] = {"color": c["lips"], "blush_color": c["flush"], "blush_strength": 0.5}
         elif part in ("iris", "brows", "eyelashes", "hair"):
             out[part] = {"color": c[part]}
+    if "brows" in out:  # brows thin with age: sparser, down to 60 % cover at 85
+        old = float(np.clip((identity["age"] - 30.0) / 55.0, 0.0, 1.0))
+        if old > 0:
+            out["brows"]["opacity"] = 1.0 - 0.4 * old
     return out

@@ -58,7 +58,8 @@ PARAMS: tuple[Param, ...] = (
           "and forehead slope together"),
     Param("age", 18.0, 85.0, 30.0, "global",
           "years: from 30 on, soft-tissue sag (jowls, cheeks, brows, under the chin), thinner "
-          "lips, eye bags, nasolabial and forehead lines at rest, greying hair and brows"),
+          "lips, eye bags, nasolabial and forehead lines at rest, greying hair, thinner and "
+          "greying brows"),
     Param("adiposity", -1.0, 1.0, 0.0, "global",
           "-1 lean .. +1 heavy: cheeks, jowls, under the chin and head width"),
     Param("head_height", 0.9, 1.1, 1.0, "global", "vertical scale of the head (factor)"),

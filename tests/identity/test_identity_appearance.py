@@ -50,3 +50,9 @@ def test_materials_reach_only_the_parts_a_face_has():
     mats = materials_for(parse_spec("young_man"), ["skin", "lips", "iris", "teeth"])
     assert set(mats) == {"skin", "lips", "iris"}
     assert mats["skin"]["blush_strength"] == 1.0 and len(mats["skin"]["color"]) == 3
+
+
+def test_brows_thin_with_age():
+    parts = ["skin", "brows"]
+    assert "opacity" not in materials_for(parse_spec("age=25"), parts)["brows"]
+    assert materials_for(parse_spec("age=85"), parts)["brows"]["opacity"] == pytest.approx(0.6)
