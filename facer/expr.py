@@ -724,7 +724,7 @@ def _smoothstep(e0, e1, x):
     s = np.clip(np.divide(np.subtract(x, e0), d), 0.0, 1.0)
     smooth = s * s * (3.0 - 2.0 * s)
     step = _as_float(np.greater_equal(x, e0))
-    return np.where(np.equal(d, 0.0), step, smooth)
+    return np.where(np.equal(e0, e1), step, smooth)  # e0 == e1 (also both inf): a step
 
 
 def _build(node: Node, slot: Callable[[Ref], int] | None) -> _Fn:
