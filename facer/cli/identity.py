@@ -46,7 +46,8 @@ def register(subparsers) -> None:
 
     new = sub.add_parser("new", help="write a new identity file",
                          description="Write NAME.toml (validated, atomically) into the "
-                         "identity folder (--dir, default: presets/identities) or to -o FILE.")
+                         "identity folder (--dir, default: $FACER_IDENTITIES, else "
+                         "presets/identities of the checkout) or to -o FILE.")
     new.add_argument("name", metavar="NAME", help="letters, digits, '_' or '-'")
     new.add_argument("--from", dest="base", metavar="SPEC",
                      help="start from this identity (default: the default identity)")
@@ -152,7 +153,7 @@ def run_new(args: argparse.Namespace) -> int:
     if args.output:
         path = Path(args.output)
     else:
-        folder = Path(args.dir) if args.dir else identity_dirs()[-2]
+        folder = Path(args.dir) if args.dir else identity_dirs()[0]  # $FACER_IDENTITIES first
         path = folder / f"{args.name}.toml"
     if path.exists() and not args.force:
         raise FacerError(f"{path}: exists already (--force replaces it)")
