@@ -40,9 +40,11 @@ def register(subparsers) -> None:
     p.add_argument("--fps", type=float, metavar="N",
                    help="sampling rate of the animations (default: each clip's fps)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
+    from facer.cli.identity import add_identity_option
     from facer.cli.render import add_au_map_option
 
     add_au_map_option(p)
+    add_identity_option(p)
     p.set_defaults(func=run)
 
 
@@ -65,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
             read_bytes(c, "clip")
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     say(f"facer export: loading {args.face or 'the built-in face'} ...")
-    face = with_au_map(load_face(args.face), args.au_map)
+    face = with_au_map(load_face(args.face, identity=args.identity), args.au_map)
     clips = [load_clip(c, face) for c in args.clips]
     total = sum(len(clip_times(c, args.fps)) for c in clips)
     with Progress(total, "facer export", quiet=args.quiet) as bar:

@@ -56,6 +56,9 @@ def register(subparsers) -> None:
                    help="a face file (.glb/.gltf, .skin, OBJ set); default: the built-in face")
     p.add_argument("--resolution", type=int, metavar="N",
                    help="skin vertices of the built-in face (default: its default)")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
     p.add_argument("--only", choices=("aus", "emotions"), help="make one of the two galleries")
     p.add_argument("--aus", metavar="LIST",
                    help="comma-separated AU keys to show (default: every AU the map defines)")
@@ -73,13 +76,10 @@ def _face(args):
     from facer.io.faces import load_face, with_au_map
 
     if args.face:
-        return with_au_map(load_face(args.face), args.au_map)
+        return with_au_map(load_face(args.face, identity=args.identity), args.au_map)
     from facer.face import builtin_face
 
-    face = builtin_face(args.resolution)
-    from facer.io.faces import with_au_map
-
-    return with_au_map(face, args.au_map)
+    return with_au_map(builtin_face(args.resolution, identity=args.identity), args.au_map)
 
 
 def _au_keys(face, args) -> list[str]:

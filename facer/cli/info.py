@@ -30,6 +30,9 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the description as JSON")
     p.add_argument("--neutral", metavar="OBJ", help="the neutral of an OBJ set folder, when "
                    "its name does not say so")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
     p.add_argument("--all", action="store_true",
                    help="list every target and joint (default: the first 24 of each)")
     p.set_defaults(func=run)
@@ -57,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.file is None:
         print("facer info: building the built-in face ...", file=sys.stderr)
-    face, animations, unused = load_face_file(args.file, neutral=args.neutral)
+    face, animations, unused = load_face_file(args.file, neutral=args.neutral,
+                                              identity=args.identity)
     info = describe_face(face, animations, unused)
     info["file"] = args.file or "(built-in face)"
     if args.json:
@@ -71,11 +75,15 @@ def run(args: argparse.Namespace) -> int:
         _wrap("vertices", f"{info['vertices']}"),
         _wrap("triangles", f"{info['triangles']} ({parts})"),
         _wrap("targets", f"{len(info['targets'])}: {_names(info['targets'], limit)}"),
-        *([_wrap("identity", f"{len(info['identity'])}: {_names(info['identity'], limit)}")]
-          if info.get("identity") else []),
+        *([_wrap("identity shapes", f"{len(info['identity_shapes'])}: "
+                 f"{_names(info['identity_shapes'], limit)}")]
+          if info.get("identity_shapes") else []),
         _wrap("DOFs", f"{info['dofs']}"),
         _wrap("joints", f"{len(info['joints'])}: {_names(info['joints'], limit)}"),
     ]
+    if "identity" in info:
+        lines.append(_wrap("identity", f"{info['identity']['name']}: " + (", ".join(
+            f"{k}={v:.3g}" for k, v in info["identity"]["changed"].items()) or "default")))
     n_aus = len({k.rstrip('LR') for k in info["aus"]})
     if face.au_map is None:
         lines.append(_wrap("AUs", "none (no AU map: targets are not ARKit-named and the face "

@@ -115,8 +115,8 @@ def run(args: argparse.Namespace) -> int:
             raise FacerError(f"--animation picks a stored animation of a .glb/.gltf; "
                              f"{args.clip} is a clip file")
         say(f"facer play: loading {args.face or 'the built-in face'} ...")
-        face = with_au_map(load_face(args.face, **({"neutral": args.neutral} if args.neutral
-                                                   else {})), args.au_map)
+        face = with_au_map(load_face(args.face, neutral=args.neutral, identity=args.identity),
+                           args.au_map)
         clip = load_clip(args.clip, face, **_capture_options(args))
         fps = args.fps
     player = Player(face, clip, fps=fps)

@@ -60,6 +60,9 @@ def add_view_options(p: argparse.ArgumentParser, default_aa: str) -> None:
                    f"supersampling, best) (default: {default_aa})")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
     add_au_map_option(p)
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
 
 
 def add_au_map_option(p: argparse.ArgumentParser) -> None:
@@ -161,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     parse_camera(args.camera)  # fail before the (slower) face build
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
-    face = with_au_map(load_face(args.face), args.au_map)
+    face = with_au_map(load_face(args.face, identity=args.identity), args.au_map)
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)

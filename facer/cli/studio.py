@@ -41,6 +41,9 @@ def register(subparsers) -> None:
     p.add_argument("--size", default="640x480", metavar="WxH",
                    help="size of the face's picture (default: 640x480)")
     p.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    from facer.cli.identity import add_identity_option
+
+    add_identity_option(p)
     p.set_defaults(func=run)
 
 
@@ -64,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     for err in problems:
         print(f"facer studio: warning: {err}", file=sys.stderr)
     print(f"facer studio: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
-    face = load_face(args.face)
+    face = load_face(args.face, identity=args.identity)
     studio = Studio(face, folder, presets, face_animations(args.face), size=size,
                     warnings=problems)
 

@@ -79,21 +79,24 @@ def with_au_map(character, au_map: PathArg | None):
 
 
 def load_face(path: PathArg | None = None, au_map: PathArg | None = None,
-              neutral: PathArg | None = None):
+              neutral: PathArg | None = None, identity=None):
     """The :class:`~facer.character.Character` at ``path`` (see the module docstring), with
-    the AU map of file ``au_map`` when given (:func:`with_au_map`).
+    the AU map of file ``au_map`` when given (:func:`with_au_map`); ``identity`` (a spec,
+    :mod:`facer.identity`) picks who the built-in face is.
 
     neutral : for an OBJ set folder, the neutral file (a name in the folder or a path),
         when the set's naming rule (:func:`facer.io.obj.find_neutral`) does not find it.
     """
-    return load_face_file(path, au_map, neutral)[0]
+    return load_face_file(path, au_map, neutral, identity)[0]
 
 
 def load_face_file(path: PathArg | None = None, au_map: PathArg | None = None,
-                   neutral: PathArg | None = None):
+                   neutral: PathArg | None = None, identity=None):
     """``(character, animations, unused)``: the face at ``path`` (with ``au_map``; ``neutral``
-    as in :func:`load_face`), the animations stored with it (glTF) and what of the file was
-    not used, with reasons."""
+    and ``identity`` as in :func:`load_face`), the animations stored with it (glTF) and what
+    of the file was not used, with reasons."""
+    if identity is not None and path is not None:
+        raise FormatError("--identity applies to the built-in face, not to a face file", path)
     if neutral is not None:
         from facer.io.obj import load_obj_set
 
@@ -104,7 +107,7 @@ def load_face_file(path: PathArg | None = None, au_map: PathArg | None = None,
     if path is None:
         from facer.face import builtin_face
 
-        return with_au_map(builtin_face(), au_map), (), ()
+        return with_au_map(builtin_face(identity=identity), au_map), (), ()
     kind, p = face_kind(path)
     if kind == "gltf":
         from facer.io.gltf import load_gltf, read_gltf
@@ -157,7 +160,8 @@ def describe_face(character, animations=(), unused=()) -> dict:
     """What a face has, as plain data (what ``facer info`` prints).
 
     Keys: ``name``, ``vertices``, ``triangles``, ``parts`` {part: triangles}, ``targets``
-    (expression target names), ``identity`` (identity DOF names, apart), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
+    (expression target names), ``identity_shapes`` (a file's identity shapes' DOF names,
+    apart), ``dofs``, ``joints`` (names or []), ``aus`` (AU keys the face's AU map serves,
     bilateral keys first), ``aus_missing`` (catalogue AUs it cannot play), ``animations``
     [{name, channels, span, duration, key_rate, unused}], ``bounds_cm`` (the rest pose at
     the default DOF values, ``[[x0, y0, z0], [x1, y1, z1]]`` centimetres), ``unused`` (what
@@ -170,7 +174,7 @@ def describe_face(character, animations=(), unused=()) -> dict:
     rest = character.evaluate().points[0].astype(np.float64)
     lo, hi = rest.min(axis=0), rest.max(axis=0)
     au_map = character.au_map
-    identity = [d.name for d in character.dofs if d.kind == "identity"]
+    shapes = [d.name for d in character.dofs if d.kind == "identity"]
     served, missing = [], []
     for number in sorted(AU_CATALOGUE):
         key = f"AU{number}"
@@ -180,13 +184,13 @@ def describe_face(character, animations=(), unused=()) -> dict:
             served.extend(k for k in (f"{key}L", f"{key}R") if k in au_map)
         else:
             missing.append(key)
-    return {
+    info = {
         "name": character.name,
         "vertices": int(character.mesh.n_vertices),
         "triangles": int(len(character.mesh.triangles)),
         "parts": {k: int(len(v)) for k, v in character.mesh.parts.items()},
-        "targets": [t for t in character.morphs.names if t not in identity],
-        "identity": identity,
+        "targets": [t for t in character.morphs.names if t not in shapes],
+        "identity_shapes": shapes,
         "dofs": len(character.dofs),
         "joints": [] if character.skeleton is None else list(character.skeleton.names),
         "aus": served,
@@ -198,3 +202,8 @@ def describe_face(character, animations=(), unused=()) -> dict:
         "bounds_cm": [[float(x) for x in lo], [float(x) for x in hi]],
         "unused": list(unused),
     }
+    identity = getattr(character, "identity", None)
+    if identity is not None:
+        info["identity"] = {"name": identity.name, "values": dict(identity.values),
+                            "changed": identity.changed()}
+    return info

@@ -70,7 +70,7 @@ def test_a_published_set_finds_its_neutral_and_keeps_identity_apart(tmp_path):
     au_dofs = {d for key in face.au_map.keys for d in face.au_map.gains(key)}
     assert au_dofs and not any(d.startswith("identity") for d in au_dofs)
     info = describe_face(face)
-    assert info["identity"] == ["identity000", "identity001", "identity002"]
+    assert info["identity_shapes"] == ["identity000", "identity001", "identity002"]
     assert "identity000" not in info["targets"] and "jawOpen" in info["targets"]
     # an identity DOF moves the face, as published
     moved = face.evaluate({"identity002": 1.0}).points[0]

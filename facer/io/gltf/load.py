@@ -126,8 +126,14 @@ def _load_facer(path, face: GltfFace, name: str | None):
             au_map = AUMap(au["entries"], name=au.get("name", ""),
                            description=au.get("description", ""))
         landmarks = {k: int(v) for k, v in x.get("landmarks", {}).items()}
-        return Character(name or x.get("name") or face.name, mesh, morphs, skeleton, skin,
-                         rig=rig, au_map=au_map, landmarks=landmarks)
+        out = Character(name or x.get("name") or face.name, mesh, morphs, skeleton, skin,
+                        rig=rig, au_map=au_map, landmarks=landmarks)
+        if x.get("identity"):
+            from facer.identity.params import Identity
+
+            ident = x["identity"]
+            out.identity = Identity(dict(ident["values"]), name=str(ident.get("name", "")))
+        return out
     except FormatError as err:
         if err.path is None:
             raise fail(f"extras.facer: {err.message}") from None

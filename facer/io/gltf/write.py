@@ -241,6 +241,9 @@ def _rig_extras(character, channel_attrs: dict[str, str]) -> dict:
         au = character.au_map
         extras["au_map"] = {"name": au.name, "description": au.description,
                             "entries": {k: dict(v) for k, v in au.entries.items()}}
+    identity = getattr(character, "identity", None)
+    if identity is not None:  # who the built-in face is (facer.identity)
+        extras["identity"] = {"name": identity.name, "values": dict(identity.values)}
     if character.skeleton is not None:
         sk = character.skeleton
         extras["joints"] = [{"name": n, "limits": [[_finite_or_none(a), _finite_or_none(b)]
