@@ -10,7 +10,8 @@ part's id as its red channel (uint8 colours pass through unchanged), so the pixe
 a pixel with green or blue would be a blended one, and is an error. Like the scene, closed
 parts are drawn with back faces culled away from their open edges. The PNG written
 (:func:`mask_png`) gives each id its colour of :data:`PALETTE`. Parts drawn with
-opacity below 0.5 (a cornea) are left out: what shows through them is what the mask names.
+opacity below 0.5, and clear parts that only carry a highlight (the built-in face's corneas,
+material ``glint_only``), are left out: what shows through them is what the mask names.
 
 Part ids. The documented parts have fixed ids (:data:`PART_IDS`): 0 background, 1 skin,
 2 brows, 3 sclera, 4 iris, 5 pupil, 6 lips, 7 teeth, 8 tongue, 9 mouth interior (part
@@ -124,7 +125,8 @@ class PartMasks:
         for name, index in given.items():
             index = np.asarray(index, np.int64).ravel()
             tri_id[index] = self.ids[name]
-            if shading.material_for(name, materials.get(name)).opacity < opaque_below:
+            material = shading.material_for(name, materials.get(name))
+            if material.opacity < opaque_below or material.glint_only:
                 keep[index] = False
         all_tris = np.array(mesh.triangles, dtype=np.int64)  # a copy: rewound below
         points = np.asarray(mesh.points, np.float32)

@@ -180,7 +180,9 @@ def test_a_face_file_is_an_identity(tmp_path):
 
     with warnings.catch_warnings():  # glTF has no place for the rig's channels: said, known
         warnings.simplefilter("ignore")
-        write_glb(tmp_path / "rig.glb", test_rig(8))
+        rig = copy.copy(test_rig(8))
+        rig.au_map = None  # a face file with no AU map (facer's own exports carry theirs)
+        write_glb(tmp_path / "rig.glb", rig)
     s = _load(tmp_path, 'name = "f"\nsize = [48, 48]\naa = "none"\n'
                         '[axes]\nidentity = ["rig.glb"]\nexpression = ["neutral", "aus:12C"]\n')
     neutral, aus = expand(s)
