@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         _wrap("vertices", f"{info['vertices']}"),
         _wrap("triangles", f"{info['triangles']} ({parts})"),
         _wrap("targets", f"{len(info['targets'])}: {_names(info['targets'], limit)}"),
-        *([_wrap("identity shapes", f"{len(info['identity_shapes'])}: "
+        *([_wrap("identities", f"{len(info['identity_shapes'])}: "
                  f"{_names(info['identity_shapes'], limit)}")]
           if info.get("identity_shapes") else []),
         _wrap("DOFs", f"{info['dofs']}"),

@@ -83,9 +83,9 @@ def test_info_lists_identity_shapes_on_their_own_line(tmp_path, capsys):
     folder = ict_like(tmp_path / "ict")
     assert main(["info", str(folder)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    identity = [ln for ln in lines if ln.startswith("identity")]
+    identity = [ln for ln in lines if ln.startswith("identit")]
     targets = [ln for ln in lines if ln.startswith("targets")]
-    assert identity == ["identity    3: identity000, identity001, identity002"]
+    assert identity == ["identities  3: identity000, identity001, identity002"]
     assert "identity" not in targets[0] and "jawOpen" in targets[0]
 
 
