@@ -15,6 +15,15 @@ problem found in a value is reported at the key or value that holds it::
   :class:`~facer.errors.FormatError`, also for the errors tomllib reports "at end of document"
   (located just after the last non-blank character: where the missing text belongs).
 * :func:`loads` and :func:`read_toml` parse text / a file and return ``(data, positions)``.
+* :func:`guard` checks a text against the limits below in one linear pass before
+  :mod:`tomllib` sees it (tomllib recurses per nesting level, takes quadratic time over dotted
+  key parts and raises ValueError on integers past Python's digit limit): a text over a limit
+  is refused at the line and column where it goes over.
+
+Limits (module constants, the same for every TOML file facer reads): at most
+:data:`MAX_BYTES` (8 MiB) of text, arrays and inline tables nested at most :data:`MAX_DEPTH`
+(32) deep, keys of at most :data:`MAX_KEY_PARTS` (32) dotted parts, numbers of at most
+:data:`MAX_NUMBER_CHARS` (100) characters.
 
 TOML files are UTF-8 (the TOML specification); other bytes are refused at their line and
 column. This module uses the standard library only and belongs to no single layer.
@@ -32,7 +41,8 @@ from typing import Any
 
 from facer.errors import FormatError
 
-__all__ = ["TomlPositions", "toml_error", "loads", "read_toml"]
+__all__ = ["TomlPositions", "toml_error", "loads", "read_toml", "guard",
+           "MAX_BYTES", "MAX_DEPTH", "MAX_KEY_PARTS", "MAX_NUMBER_CHARS"]
 
 PathArg = str | PathLike[str]
 Position = tuple[int, int]
@@ -40,6 +50,26 @@ Position = tuple[int, int]
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 _NEWLINE = re.compile(r"\r\n|\n|\r")
 _TOML_ERR_AT = re.compile(r"\(at line (\d+), column (\d+)\)")
+
+MAX_BYTES = 8 * 2**20
+MAX_DEPTH = 32
+MAX_KEY_PARTS = 32
+MAX_NUMBER_CHARS = 100
+
+# One token of the guard's scan: strings (all four kinds; an unterminated one ends at its line
+# end or the text's end, and tomllib reports it), comments, bare words (keys, numbers, dates,
+# booleans), a dot, blanks, and any other single character.
+_GUARD_TOKEN = re.compile(r'''
+    (?P<s>"""(?:[^"\\]|\\[\s\S]|"(?!""))*(?:"{3,5})?
+        | \'\'\'(?:[^']|'(?!''))*(?:'{3,5})?
+        | "(?:[^"\\\r\n]|\\.)*"?
+        | '[^'\r\n]*'?)
+  | (?P<c>\#[^\r\n]*)
+  | (?P<w>[A-Za-z0-9_+:-]+)
+  | (?P<d>\.)
+  | (?P<b>[ \t]+)
+  | (?P<o>[\s\S])
+''', re.VERBOSE)
 
 
 # ------------------------------------------------------------------------------------------
@@ -49,11 +79,58 @@ _TOML_ERR_AT = re.compile(r"\(at line (\d+), column (\d+)\)")
 def loads(text: str, path: PathArg | None = "<text>") -> tuple[dict[str, Any], TomlPositions]:
     """Parse TOML ``text``: ``(data, positions)``; a syntax error raises a located
     :class:`FormatError`. ``path`` names the text in messages (None: line:col alone)."""
+    guard(text, path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise toml_error(err, path, text) from None
     return data, TomlPositions(text, path)
+
+
+def guard(text: str, path: PathArg | None = "<text>") -> None:
+    """Refuse ``text`` when it goes over a limit of the module docstring: a
+    :class:`FormatError` at the line and column where it does. One linear pass."""
+    if len(text) > MAX_BYTES:
+        raise FormatError(f"expected a TOML text of at most {MAX_BYTES} characters, got "
+                          f"{len(text)}", path)
+    depth = 0
+    parts = 0          # dotted parts of the key (or number, date) being read
+    dotted = False     # the last significant token was a dot after a part
+    run_start = 0
+    for m in _GUARD_TOKEN.finditer(text):
+        kind = m.lastgroup
+        if kind == "b":
+            continue
+        if kind in ("s", "w"):
+            size = m.end() - m.start()
+            if kind == "w" and size > MAX_NUMBER_CHARS and text[m.start()] in "0123456789+-":
+                raise FormatError(f"expected a number of at most {MAX_NUMBER_CHARS} "
+                                  f"characters, got {size}", path, *_line_col(text, m.start()))
+            if dotted:
+                parts += 1
+                if parts > MAX_KEY_PARTS:
+                    raise FormatError(f"expected a key of at most {MAX_KEY_PARTS} dotted "
+                                      "parts, got more", path, *_line_col(text, run_start))
+            else:
+                parts, run_start = 1, m.start()
+            dotted = False
+            continue
+        if kind == "d":
+            dotted = parts > 0 and not dotted
+            if not dotted:
+                parts = 0
+            continue
+        parts, dotted = 0, False
+        if kind == "o":
+            c = text[m.start()]
+            if c in "[{":
+                depth += 1
+                if depth > MAX_DEPTH:
+                    raise FormatError(f"expected arrays and inline tables nested at most "
+                                      f"{MAX_DEPTH} deep, got deeper", path,
+                                      *_line_col(text, m.start()))
+            elif c in "]}":
+                depth = max(depth - 1, 0)
 
 
 def read_toml(path: PathArg, what: str = "TOML file") -> tuple[dict[str, Any], TomlPositions]:
@@ -66,13 +143,16 @@ def read_toml(path: PathArg, what: str = "TOML file") -> tuple[dict[str, Any], T
     (AU maps, rigs) reads TOML too and imports nothing from ``io/``, hence this reader.
     """
     try:
-        raw = Path(path).read_bytes()
+        with open(path, "rb") as f:
+            raw = f.read(MAX_BYTES + 1)
     except FileNotFoundError:
         raise FormatError("file not found", path) from None
     except IsADirectoryError:
         raise FormatError(f"expected a file ({what}), got a folder", path) from None
     except OSError as err:
         raise FormatError(f"cannot read {what}: {err.strerror or err}", path) from None
+    if len(raw) > MAX_BYTES:
+        raise FormatError(f"expected a TOML file of at most {MAX_BYTES} bytes, got more", path)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
@@ -250,12 +330,16 @@ class TomlPositions:
 
     def _resolve(self, path: tuple) -> tuple:
         """Insert array-of-tables indices into a header path (``[t.sub]`` after ``[[t]]``)."""
-        out: tuple = ()
-        for part in path:
-            out = (*out, part)
-            if out in self._aot and out != path:
-                out = (*out, self._aot[out])
-        return out
+        if not self._aot:       # no [[array of tables]] yet: nothing to insert
+            return path
+        out: list = []
+        for k, part in enumerate(path):
+            out.append(part)
+            if k + 1 < len(path):
+                key = tuple(out)
+                if key in self._aot:
+                    out.append(self._aot[key])
+        return tuple(out)
 
     def _key_value(self, i: int, table: tuple) -> int:
         start = i
