@@ -27,7 +27,23 @@ __all__ = [
     "NonFiniteError",
     "RenderError",
     "shape_error",
+    "excerpt",
 ]
+
+EXCERPT_CHARS = 60
+
+
+def excerpt(value: object, limit: int = EXCERPT_CHARS) -> str:
+    """``repr(value)`` cut to about ``limit`` characters (``'abc...' (1048576 characters)``):
+    what every message quotes of its input, so a huge input never makes a huge message."""
+    if isinstance(value, str) and len(value) > limit:
+        return f"{value[:limit]!r}... ({len(value)} characters)"
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    text = repr(value)
+    if len(text) > limit + 2:
+        return f"{text[:limit]}... ({len(text)} characters)"
+    return text
 
 
 class FacerError(Exception):
@@ -124,10 +140,16 @@ class ExpressionError(FacerError, ValueError):
         self.expression = expression
         self.column = column
         self.where = where
-        text = f"{message} in expression {expression!r}"
+        text = f"{message} in expression {excerpt(expression)}"
         if column is not None:
+            # a window of the expression around the column, so a long one stays one screen
+            lo = max(0, min(column - 1 - EXCERPT_CHARS // 2, len(expression) - EXCERPT_CHARS))
+            hi = lo + EXCERPT_CHARS
+            shown = ("..." if lo else "") + expression[lo:hi] + (
+                "..." if hi < len(expression) else "")
+            caret = column - 1 - lo + (3 if lo else 0)
             text += f" at column {column}"
-            text += "\n    " + expression + "\n    " + " " * (column - 1) + "^"
+            text += "\n    " + shown + "\n    " + " " * caret + "^"
         if where:
             text = f"{where}: {text}"
         super().__init__(text)

@@ -1,0 +1,597 @@
+"""Mutation fuzzing of every facer reader through its public API.
+
+Each reader is fed mutants of seed files (the project's own clips and presets, and small
+CSE169 / OBJ / capture / glTF files written here). Mutants run in a child process per reader,
+batched (one Python start-up serves many mutants), under a memory cap (``RLIMIT_AS``) and a
+per-mutant timeout enforced by the parent (a child that stops answering is killed and
+replaced). Every mutant must end in one of two ways:
+
+* accepted: the reader returned (and, for clips, the clip played on a small character);
+* a clean error: a :class:`~facer.errors.FacerError` whose message names the file and a line
+  (``file:line``), at most :data:`MAX_MESSAGE` characters long.
+
+Anything else is an *escape* (another exception, a FacerError without a location, a numpy
+RuntimeWarning, a message too long), a *timeout* or a *crash* (the child died, e.g. killed at
+the memory cap). Mutants are deterministic: mutant ``i`` of a reader depends on the reader's
+name, the seed and ``i`` alone.
+
+    python tests/fuzz/harness.py --mutants 10000          # every reader, summary table
+    python tests/fuzz/harness.py --mutants 500 clip skel  # some readers
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import re
+import select
+import subprocess
+import sys
+import tempfile
+import time
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+MAX_MESSAGE = 2000
+MEMORY_CAP = 2 * 2**30          # bytes of address space per child
+TIMEOUT = 5.0                   # seconds per mutant
+SEED = 20261217
+
+# ------------------------------------------------------------------------------------------
+# Seed files written here (small, valid)
+# ------------------------------------------------------------------------------------------
+
+SKEL = """balljoint root {
+  offset 0 0 0
+  boxmin -1 -1 -1
+  boxmax 1 1 1
+  balljoint neck {
+    offset 0 1 0
+    rotxlimit -0.5 0.5
+    pose 0.1 0 0
+    balljoint head { offset 0 1 0 rotylimit -1 1 }
+  }
+}
+"""
+
+SKIN = """positions 4 {
+0 0 0
+2 0 0
+-2 0 0
+0 1 0
+}
+normals 4 { 0 0 1 0 0 1 0 0 1 0 0 1 }
+texcoords 4 { 0 0 1 0 1 1 0 1 }
+skinweights 4 {
+1 0 1
+1 1 1
+2 2 0.5 0 0.5
+1 0 1
+}
+material skin { texture skin.png }
+triangles 2 { 0 1 3 0 3 2 }
+bindings 3 {
+matrix { 1 0 0 0 1 0 0 0 1 0 0 0 }
+matrix { 1 0 0 0 1 0 0 0 1 1 0 0 }
+matrix { 1 0 0 0 1 0 0 0 1 -1 0 0 }
+}
+"""
+
+MORPH = "positions 2 {\n 2 1 1 0.5\n 3 0 1 0 }\nnormals 1 { 3 0 1 0 }\n"
+
+ANIM = """animation {
+  range 0 2
+  numchannels 2
+  channel {
+    extrapolate constant cycle_offset
+    keys 3 {
+      0 1 flat smooth
+      0.5 2 -1.5 linear
+      1.5 0 smooth flat
+    }
+  }
+  channel {
+    extrapolate bounce linear
+    keys 1 { 0 3 flat flat }
+  }
+}
+"""
+
+OBJ = """# a quad
+mtllib none.mtl
+o face
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 0 1
+usemtl skin
+f 1/1/1 2/2/1 3/3/1
+f 1/1/1 3/3/1 4/4/1
+"""
+
+OPENFACE2 = """frame, face_id, timestamp, confidence, success, gaze_0_x, AU01_r, AU12_r, AU45_r, AU01_c
+1, 0, 0.500, 0.98, 1, 0.1, 0.00, 1.00, 0.0, 0
+2, 0, 0.533, 0.98, 1, 0.1, 1.00, 2.00, 0.0, 1
+3, 0, 0.567, 0.10, 0, 0.0, 0.00, 0.00, 0.0, 0
+4, 0, 0.600, 0.97, 1, 0.1, 3.00, 4.00, 5.0, 1
+"""
+
+PYFEAT = """frame,FaceScore,approx_time,AU01,AU02,AU12,AU45
+0,0.99,00:00.00,0.1,0.2,0.5,0.0
+1,0.98,00:00.03,0.2,0.2,0.6,0.1
+2,0.97,00:00.07,,,,
+3,0.97,00:00.10,0.3,0.1,0.7,0.9
+"""
+
+
+def _livelink() -> str:
+    from facer.io.arkit import ARKIT_NAMES
+
+    names = list(ARKIT_NAMES)
+    head = ["Timecode", "BlendShapeCount", *names, "HeadYaw", "HeadPitch", "HeadRoll"]
+    rows = [",".join(head)]
+    for f in range(4):
+        vals = [f"{(f * 0.1 + k * 0.01) % 1:.3f}" for k in range(len(names))]
+        rows.append(",".join([f"10:20:30:{f:02d}.{f * 7 % 1000:03d}", str(len(names)), *vals,
+                              "0.05", "-0.02", "0.01"]))
+    return "\n".join(rows) + "\n"
+
+
+def _gltf(folder: Path) -> tuple[Path, Path]:
+    """A .glb and a .gltf (JSON, buffer as a data URI) of a small character."""
+    import base64
+    import struct
+
+    import numpy as np
+
+    from facer.io.gltf import weights_animation_from_samples, write_glb
+    from facer.testrig import test_rig
+
+    face = test_rig(4)
+    names = list(face.morphs.names)[:2]
+    times = np.array([0.0, 0.5, 1.0])
+    anim = weights_animation_from_samples("a", names, times, np.array(
+        [[0.0, 0.0], [1.0, 0.5], [0.0, 1.0]]))
+    glb = folder / "face.glb"
+    write_glb(glb, face, [anim])
+    data = glb.read_bytes()
+    n = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + n])
+    rest = data[20 + n:]
+    binary = rest[8:8 + struct.unpack_from("<I", rest, 0)[0]] if rest else b""
+    doc["buffers"][0]["uri"] = ("data:application/octet-stream;base64,"
+                                + base64.b64encode(binary).decode())
+    gltf = folder / "face.gltf"
+    gltf.write_text(json.dumps(doc, indent=1))
+    return glb, gltf
+
+
+def write_seeds(folder: Path) -> dict[str, list[Path]]:
+    """Write the seed files of every reader into ``folder``: ``{reader: [paths]}``."""
+    folder.mkdir(parents=True, exist_ok=True)
+
+    def put(name: str, text: str) -> Path:
+        p = folder / name
+        p.write_text(text, encoding="utf-8")
+        return p
+
+    glb, gltf = _gltf(folder)
+    return {
+        "clip": sorted((ROOT / "clips").glob("*.toml")),
+        "preset": sorted((ROOT / "presets" / "emotions").glob("*.toml")),
+        "au_map": [ROOT / "presets" / "au" / "builtin.toml"],
+        "arkit_table": [ROOT / "presets" / "au" / "arkit52.toml"],
+        "facs_code": [put("code.txt", "1C+2C+5B+R12A+AU14L:0.4+26\n")],
+        "skel": [put("face.skel", SKEL)],
+        "skin": [put("face.skin", SKIN)],
+        "morph": [put("face.morph", MORPH)],
+        "anim": [put("face.anim", ANIM)],
+        "openface": [put("of2.csv", OPENFACE2)],
+        "pyfeat": [put("fex.csv", PYFEAT)],
+        "livelink": [put("take.csv", _livelink())],
+        "obj": [put("face.obj", OBJ)],
+        "gltf": [glb, gltf],
+    }
+
+
+# ------------------------------------------------------------------------------------------
+# The readers (run in the child)
+# ------------------------------------------------------------------------------------------
+
+def _character():
+    from facer.testrig import test_rig
+
+    return test_rig(4)
+
+
+def _play(clip, character) -> None:
+    import numpy as np
+
+    from facer.player import Player
+
+    player = Player(character, clip)
+    for k, (_, pose) in enumerate(player.poses(8)):
+        character.rig.resolve(pose.values)
+        if k >= 1:
+            break
+    n = len(player)
+    if n:
+        player.pose_at(np.array([player.times(n - 1, n)[0]]))
+
+
+def read_clip(path: Path) -> None:
+    from facer.io.clips import load_clip
+
+    face = _character()
+    _play(load_clip(path, face), face)
+
+
+def read_preset(path: Path) -> None:
+    from facer.io.presets import load_preset
+
+    load_preset(path)
+
+
+def read_au_map(path: Path) -> None:
+    from facer.facs import AUMap
+
+    m = AUMap.from_toml(path)
+    m.validate(_character().dofs) if hasattr(m, "validate") else None
+
+
+def read_arkit_table(path: Path) -> None:
+    from facer.io.arkit import load_arkit_table
+
+    load_arkit_table(path, approximations=True)
+
+
+def read_facs_code(path: Path) -> None:
+    from facer.facs import parse_code
+
+    text = path.read_text(encoding="utf-8", errors="replace")
+    for k, line in enumerate(text.splitlines() or [""], 1):
+        parse_code(line, path=path, line=k)
+
+
+def read_skel(path: Path) -> None:
+    from facer.io.cse169 import read_skel as rs
+
+    rs(path)
+
+
+def read_skin(path: Path) -> None:
+    from facer.io.cse169 import read_skin as rs
+
+    rs(path)
+
+
+def read_morph(path: Path) -> None:
+    from facer.io.cse169 import read_morph as rm
+
+    rm(path)
+
+
+def read_anim(path: Path) -> None:
+    from facer.io.clips import load_clip
+
+    face = _character()
+    _play(load_clip(path, face), face)
+
+
+def _capture(path: Path) -> None:
+    from facer.io.clips import load_clip
+
+    face = _character()
+    _play(load_clip(path, face), face)
+
+
+def read_obj(path: Path) -> None:
+    from facer.io.obj import read_obj as ro
+
+    ro(path)
+
+
+def read_gltf(path: Path) -> None:
+    from facer.io.gltf import read_gltf as rg
+
+    rg(path)
+
+
+READERS = {
+    "clip": read_clip, "preset": read_preset, "au_map": read_au_map,
+    "arkit_table": read_arkit_table, "facs_code": read_facs_code, "skel": read_skel,
+    "skin": read_skin, "morph": read_morph, "anim": read_anim, "openface": _capture,
+    "pyfeat": _capture, "livelink": _capture, "obj": read_obj, "gltf": read_gltf,
+}
+
+# ------------------------------------------------------------------------------------------
+# Mutations
+# ------------------------------------------------------------------------------------------
+
+NUMBERS = ["1e308", "-1e308", "1e400", "-1e400", "nan", "inf", "-inf", "1" + "0" * 400,
+           "9" * 5000, "1\u00b2", "\u0661\u0662", "0", "-0", "-1", "2147483648",
+           "9223372036854775808", "18446744073709551616", "1e-400", "0x10", "1_000",
+           "100000000", "20000000", "3.5", "1e15", "", "4294967296", "-2147483649"]
+TOKENS = ["{", "}", "[", "]", "=", ",", ":", ".", '"', "'", "#", "\n", "\r", "\t", "\x00",
+          "\ufeff", "\u00e9", "\\", "[[", "]]", "+", "-", "balljoint", "positions", "keys",
+          "channel", "AU", "AU12", "preset:", "valence", "arousal", "f", "v", "vt", "vn",
+          "true", "nan", "null", "{}", "[]", "\"\"", "\udcff"]
+_NUMBER_RE = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_OPEN = {"clip": ("a = ", "[", "]"), "preset": ("a = ", "[", "]"), "au_map": ("a = ", "[", "]"),
+         "arkit_table": ("a = ", "[", "]"), "gltf": ("", "[", "]"),
+         "skel": ("", "balljoint j { ", "}"), "anim": ("", "channel { ", "}"),
+         "skin": ("", "{ ", "}"), "morph": ("", "{ ", "}")}
+
+
+def mutate(text: str, reader: str, rng: random.Random) -> str:
+    """One mutant of ``text``: one to three random edits."""
+    for _ in range(rng.choice((1, 1, 2, 3))):
+        n = len(text)
+        op = rng.randrange(12)
+        i = rng.randrange(n + 1)
+        if op == 0 and n:                                   # replace a character
+            text = text[:i] + rng.choice(TOKENS + ["x", "9", " "]) + text[i + 1:]
+        elif op == 1:                                       # delete a span
+            text = text[:i] + text[i + rng.randrange(1, 64):]
+        elif op == 2 and n:                                 # repeat a span
+            j = min(n, i + rng.randrange(1, 40))
+            text = text[:i] + text[i:j] * rng.choice((2, 10, 1000)) + text[j:]
+        elif op == 3:                                       # insert a token
+            text = text[:i] + rng.choice(TOKENS) + text[i:]
+        elif op in (4, 5, 6):                               # replace a number
+            nums = list(_NUMBER_RE.finditer(text))
+            if nums:
+                m = rng.choice(nums)
+                text = text[:m.start()] + rng.choice(NUMBERS) + text[m.end():]
+        elif op == 7:                                       # truncate
+            text = text[:i]
+        elif op == 8:                                       # a line removed or repeated
+            lines = text.splitlines(keepends=True)
+            if lines:
+                k = rng.randrange(len(lines))
+                if rng.random() < 0.5:
+                    del lines[k]
+                else:
+                    lines.insert(k, lines[k] * rng.choice((1, 100)))
+                text = "".join(lines)
+        elif op == 9:                                       # deep nesting
+            lead, o, c = _OPEN.get(reader, ("", "{", "}"))
+            depth = rng.choice((40, 1000, 100000 if reader == "gltf" else 2000))
+            text = text[:i] + lead + o * depth + "1" + c * depth + text[i:]
+        elif op == 10:                                      # a long token or line
+            text = text[:i] + rng.choice(("x", "9", "a.", "1 ")) * rng.choice((300, 100000)) \
+                + text[i:]
+        else:                                               # swap two lines
+            lines = text.splitlines(keepends=True)
+            if len(lines) > 1:
+                a, b = rng.randrange(len(lines)), rng.randrange(len(lines))
+                lines[a], lines[b] = lines[b], lines[a]
+                text = "".join(lines)
+    return text
+
+
+def mutant_bytes(seed_bytes: bytes, reader: str, index: int, seed: int) -> bytes:
+    rng = random.Random(zlib.crc32(f"{reader}:{seed}:{index}".encode()))
+    if seed_bytes[:4] == b"glTF":                           # binary: byte-level edits
+        data = bytearray(seed_bytes)
+        for _ in range(rng.choice((1, 2, 4))):
+            op = rng.randrange(4)
+            i = rng.randrange(len(data))
+            if op == 0:
+                data[i] = rng.randrange(256)
+            elif op == 1:
+                data[i:i + 4] = rng.choice((b"\xff\xff\xff\x7f", b"\x00\x00\x00\x00",
+                                            b"\xff\xff\xff\xff", b"\x00\x00\x00\x80"))
+            elif op == 2:
+                del data[i:]
+            else:
+                n = 20 + int.from_bytes(data[12:16], "little")
+                j = rng.randrange(20, max(21, n))
+                js = mutate(data[j:n].decode("utf-8", "replace"), "gltf", rng).encode()
+                data = data[:j] + js + data[n:]
+        return bytes(data)
+    text = seed_bytes.decode("utf-8")
+    return mutate(text, reader, rng).encode("utf-8", "surrogatepass")
+
+
+# ------------------------------------------------------------------------------------------
+# The child: one reader, many mutants
+# ------------------------------------------------------------------------------------------
+
+def _located(err: BaseException, path: str) -> bool:
+    text = str(err)
+    return re.search(re.escape(path) + r":\d+", text) is not None
+
+
+def child(reader: str, seeds: list[str], seed: int, work: str) -> None:
+    import resource
+    import warnings
+
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_CAP, MEMORY_CAP))
+    sys.setrecursionlimit(1000)
+    from facer.errors import FacerError
+
+    fn = READERS[reader]
+    blobs = [Path(s).read_bytes() for s in seeds]
+    _character()
+    out = sys.stdout
+    for line in sys.stdin:
+        index = int(line)
+        src = Path(seeds[index % len(seeds)])
+        data = mutant_bytes(blobs[index % len(seeds)], reader, index, seed)
+        target = Path(work) / src.name
+        target.write_bytes(data)
+        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        t0 = time.perf_counter()
+        outcome, detail = "accepted", ""
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                warnings.simplefilter("error", RuntimeWarning)
+                fn(target)
+        except FacerError as err:
+            text = str(err)
+            if not _located(err, str(target)):
+                outcome, detail = "escape", f"{type(err).__name__} (no file:line): {text[:300]}"
+            elif len(text) > MAX_MESSAGE:
+                outcome, detail = "escape", f"{type(err).__name__} message of {len(text)} chars"
+            else:
+                outcome = "clean"
+        except MemoryError:
+            outcome, detail = "escape", "MemoryError"
+        except BaseException as err:  # noqa: BLE001 - the point is to catch anything
+            outcome, detail = "escape", f"{type(err).__name__}: {str(err)[:300]}"
+        secs = time.perf_counter() - t0
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        out.write(json.dumps({"i": index, "outcome": outcome, "detail": detail,
+                              "secs": secs, "rss_kb": rss, "grew_kb": rss - rss0}) + "\n")
+        out.flush()
+
+
+# ------------------------------------------------------------------------------------------
+# The parent
+# ------------------------------------------------------------------------------------------
+
+@dataclass
+class Report:
+    reader: str
+    mutants: int = 0
+    accepted: int = 0
+    clean: int = 0
+    escapes: list = field(default_factory=list)     # (index, detail)
+    timeouts: list = field(default_factory=list)    # indices
+    crashes: list = field(default_factory=list)     # (index, returncode)
+    worst_secs: float = 0.0
+    worst_rss_kb: int = 0
+
+    @property
+    def failures(self) -> int:
+        return len(self.escapes) + len(self.timeouts) + len(self.crashes)
+
+
+def _spawn(reader: str, seeds: list[Path], seed: int, work: Path) -> subprocess.Popen:
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               MKL_NUM_THREADS="1", PYTHONPATH=os.pathsep.join(
+                   [str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.Popen(
+        [sys.executable, __file__, "--child", reader, "--seed", str(seed), "--work", str(work),
+         *map(str, seeds)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL, env=env, text=True, bufsize=1)
+
+
+def run_reader(reader: str, seeds: list[Path], mutants: int, seed: int = SEED,
+               timeout: float = TIMEOUT) -> Report:
+    """Run ``mutants`` mutants of ``seeds`` through ``reader`` in child processes."""
+    report = Report(reader)
+    with tempfile.TemporaryDirectory(prefix=f"fuzz-{reader}-") as work:
+        proc = None
+        for index in range(mutants):
+            if proc is None or proc.poll() is not None:
+                proc = _spawn(reader, seeds, seed, Path(work))
+                first = True
+            proc.stdin.write(f"{index}\n")
+            proc.stdin.flush()
+            limit = timeout + (30.0 if first else 0.0)      # start-up: imports, the test rig
+            first = False
+            ready, _, _ = select.select([proc.stdout], [], [], limit)
+            line = proc.stdout.readline() if ready else ""
+            report.mutants += 1
+            if not line:
+                if ready:                                   # EOF: the child died
+                    proc.wait()
+                    report.crashes.append((index, proc.returncode))
+                else:
+                    proc.kill()
+                    proc.wait()
+                    report.timeouts.append(index)
+                proc = None
+                continue
+            r = json.loads(line)
+            report.worst_secs = max(report.worst_secs, r["secs"])
+            report.worst_rss_kb = max(report.worst_rss_kb, r["rss_kb"])
+            if r["outcome"] == "accepted":
+                report.accepted += 1
+            elif r["outcome"] == "clean":
+                report.clean += 1
+            else:
+                report.escapes.append((index, r["detail"]))
+        if proc is not None:
+            proc.stdin.close()
+            proc.wait()
+    return report
+
+
+def mutant_text(reader: str, seeds: list[Path], index: int, seed: int = SEED) -> bytes:
+    """The bytes of mutant ``index`` (to reproduce an escape)."""
+    return mutant_bytes(seeds[index % len(seeds)].read_bytes(), reader, index, seed)
+
+
+def distinct(escapes: list) -> list:
+    """One escape per kind (its message with numbers, quotes and paths left out)."""
+    seen, out = set(), []
+    for index, detail in escapes:
+        key = re.sub(r"'[^']*'|\"[^\"]*\"|/\S+|\d+", "", detail)[:80]
+        if key not in seen:
+            seen.add(key)
+            out.append((index, detail))
+    return out
+
+
+def table(reports: list[Report]) -> str:
+    head = ("reader", "mutants", "accepted", "clean errors", "escapes", "timeouts", "crashes",
+            "worst time", "worst memory")
+    rows = [head] + [(r.reader, str(r.mutants), str(r.accepted), str(r.clean),
+                      str(len(r.escapes)), str(len(r.timeouts)), str(len(r.crashes)),
+                      f"{r.worst_secs:.2f} s", f"{r.worst_rss_kb / 1024:.0f} MB")
+                     for r in reports]
+    widths = [max(len(row[k]) for row in rows) for k in range(len(head))]
+    return "\n".join("  ".join(c.ljust(w) if k == 0 else c.rjust(w)
+                               for k, (c, w) in enumerate(zip(row, widths))) for row in rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("readers", nargs="*", help=f"readers (default all): {', '.join(READERS)}")
+    ap.add_argument("--mutants", type=int, default=10000)
+    ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--timeout", type=float, default=TIMEOUT)
+    ap.add_argument("--show", type=int, default=8, help="escapes shown per reader (distinct)")
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--work", help=argparse.SUPPRESS)
+    args, rest = ap.parse_known_args(argv)
+    if args.child:
+        child(args.child, args.readers + rest, args.seed, args.work)
+        return 0
+    unknown = [r for r in args.readers if r not in READERS]
+    if unknown:
+        ap.error(f"unknown readers {unknown}; known: {', '.join(READERS)}")
+    with tempfile.TemporaryDirectory(prefix="fuzz-seeds-") as folder:
+        seeds = write_seeds(Path(folder))
+        reports = []
+        for reader in args.readers or list(READERS):
+            t0 = time.perf_counter()
+            rep = run_reader(reader, seeds[reader], args.mutants, args.seed, args.timeout)
+            reports.append(rep)
+            print(f"{reader}: {rep.mutants} mutants in {time.perf_counter() - t0:.1f} s",
+                  file=sys.stderr)
+            for index, detail in distinct(rep.escapes)[:args.show]:
+                print(f"  escape #{index}: {detail}", file=sys.stderr)
+            for index in rep.timeouts[:5]:
+                print(f"  timeout #{index}", file=sys.stderr)
+            for index, code in rep.crashes[:5]:
+                print(f"  crash #{index}: exit {code}", file=sys.stderr)
+    print(table(reports))
+    return 1 if any(r.failures for r in reports) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
