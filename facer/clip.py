@@ -63,6 +63,7 @@ import numpy as np
 
 from facer.channel import Channel, ChannelSet
 from facer.dof import Pose
+from facer.errors import excerpt
 from facer.errors import DuplicateNameError, FacerError, NonFiniteError, ShapeError, \
     UnknownNameError
 
@@ -98,7 +99,7 @@ def target_kind(target: str) -> tuple[str, str]:
     """``target -> (kind, name)``: ``"AU12L" -> ("au", "AU12L")``,
     ``"preset:happy" -> ("preset", "happy")``, ``"jaw.rx" -> ("dof", "jaw.rx")``."""
     if not isinstance(target, str) or not target.strip():
-        raise ClipError(f"channel target: expected a non-empty name, got {target!r}")
+        raise ClipError(f"channel target: expected a non-empty name, got {excerpt(target)}")
     target = target.strip()
     prefix, sep, rest = target.partition(":")
     if sep:
@@ -106,7 +107,7 @@ def target_kind(target: str) -> tuple[str, str]:
         if kind in ("preset", "dof", "au"):
             rest = rest.strip()
             if not rest:
-                raise ClipError(f"channel target {target!r}: expected a name after '{prefix}:'")
+                raise ClipError(f"channel target {excerpt(target)}: expected a name after '{prefix}:'")
             return kind, rest
     if target in EMOTION_COORDINATES:
         return "emotion", target
@@ -131,7 +132,7 @@ class ClipChannel:
 
     def __post_init__(self) -> None:
         if not isinstance(self.channel, Channel):
-            raise TypeError(f"ClipChannel {self.target!r}: expected a Channel, got "
+            raise TypeError(f"ClipChannel {excerpt(self.target)}: expected a Channel, got "
                             f"{type(self.channel).__name__}")
         kind, name = target_kind(self.target)
         if kind == "au":
@@ -142,8 +143,8 @@ class ClipChannel:
         object.__setattr__(self, "name", name)
 
     def label(self) -> str:
-        return f"{self.where}: channel {self.target!r}" if self.where else \
-            f"channel {self.target!r}"
+        return f"{self.where}: channel {excerpt(self.target)}" if self.where else \
+            f"channel {excerpt(self.target)}"
 
 
 class Clip:
@@ -172,7 +173,7 @@ class Clip:
                 raise TypeError(f"Clip: expected ClipChannel items, got {type(c).__name__}")
         if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (
                 math.isfinite(fps) and fps > 0):
-            raise ClipError(f"clip fps: expected a positive number, got {fps!r}")
+            raise ClipError(f"clip fps: expected a positive number, got {excerpt(fps)}")
         self.fps = float(fps)
         self.loop = bool(loop)
         self.name = name
@@ -184,7 +185,7 @@ class Clip:
             if key in seen:
                 first = seen[key]
                 raise DuplicateNameError(
-                    f"{c.label()}: a second channel for {c.kind} {c.name!r} (the first is "
+                    f"{c.label()}: a second channel for {c.kind} {excerpt(c.name)} (the first is "
                     f"{first.where or 'earlier'}); give each target one channel")
             seen[key] = c
         coords = [c for c in self.channels if c.kind == "emotion"]
@@ -199,7 +200,7 @@ class Clip:
         try:
             t0, t1 = (float(x) for x in range)
         except (TypeError, ValueError):
-            raise ClipError(f"clip range: expected (t0, t1), got {range!r}") from None
+            raise ClipError(f"clip range: expected (t0, t1), got {excerpt(range)}") from None
         if not (math.isfinite(t0) and math.isfinite(t1)) or t1 < t0:
             raise ClipError(f"clip range: expected finite t0 <= t1, got ({t0:g}, {t1:g})")
         self.range = (t0, t1)
@@ -230,7 +231,7 @@ class Clip:
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{len(v)} {k}" for k, v in self.layers.items() if v)
-        return (f"Clip({self.name!r}, {self.fps:g} fps, range {self.range[0]:g}..{self.range[1]:g}"
+        return (f"Clip({excerpt(self.name)}, {self.fps:g} fps, range {self.range[0]:g}..{self.range[1]:g}"
                 f" s{', loop' if self.loop else ''}, channels: {kinds or 'none'})")
 
     # -- time ----------------------------------------------------------------------------
@@ -252,7 +253,7 @@ class Clip:
         (:class:`UnknownNameError`). Unknown DOFs and presets always raise.
         """
         if missing not in ("warn", "ignore", "error"):
-            raise ValueError(f"missing: expected 'warn', 'ignore' or 'error', got {missing!r}")
+            raise ValueError(f"missing: expected 'warn', 'ignore' or 'error', got {excerpt(missing)}")
         key = (id(character), missing)
         hit = self._bound.get(key)
         if hit is not None and hit[0]() is character:
@@ -302,11 +303,11 @@ class BoundClip:
             if absent and missing == "error":
                 raise UnknownNameError("AU", [c.name for c in absent], au_map.keys,
                                        self._where(absent[0]) + f" (AU map of "
-                                       f"{character.name!r})")
+                                       f"{excerpt(character.name)})")
             if absent and missing == "warn":
                 where = "; ".join(f"{c.name} ({c.where or 'channel ' + repr(c.target)})"
                                   for c in absent)
-                warnings.warn(f"clip {clip.name!r}: the AU map of {character.name!r} has no "
+                warnings.warn(f"clip {excerpt(clip.name)}: the AU map of {excerpt(character.name)} has no "
                               f"entry for {where}; those channels move nothing (known: "
                               f"{', '.join(au_map.keys)})", ClipWarning, stacklevel=4)
             self._gains = au_map.matrix([c.name for c in au_ch], dofs, missing="ignore")
@@ -320,9 +321,9 @@ class BoundClip:
 
             if character.au_map is None:
                 first = (emo or preset_ch)[0]
-                raise ClipError(f"channel {first.target!r}: emotion channels need a character "
+                raise ClipError(f"channel {excerpt(first.target)}: emotion channels need a character "
                                 f"with an AU map (presets are AU combinations); "
-                                f"{character.name!r} has none", first.where)
+                                f"{excerpt(character.name)} has none", first.where)
             self._plane = EmotionPlane.for_character(character, method=clip.emotion_method)
             names = list(self._plane.names)
             unknown = [c for c in preset_ch if c.name not in names]
@@ -340,8 +341,8 @@ class BoundClip:
 
     def _au_map(self, first: ClipChannel):
         if self.character.au_map is None:
-            raise ClipError(f"channel {first.target!r}: AU channels need a character with an "
-                            f"AU map; {self.character.name!r} has none", first.where)
+            raise ClipError(f"channel {excerpt(first.target)}: AU channels need a character with an "
+                            f"AU map; {excerpt(self.character.name)} has none", first.where)
         return self.character.au_map
 
     def channel_values(self, times: np.ndarray | float) -> np.ndarray:
@@ -360,7 +361,7 @@ class BoundClip:
             raise ShapeError(f"clip times: expected a scalar or (T,) array, got shape {t.shape}")
         t = t.reshape(-1)
         if not np.all(np.isfinite(t)):
-            raise NonFiniteError(f"clip {self.clip.name!r}: expected finite times")
+            raise NonFiniteError(f"clip {excerpt(self.clip.name)}: expected finite times")
         dofs = self.dofs
         v = self.channel_values(t)                               # (T, C)
         out = np.broadcast_to(dofs.defaults, (t.size, len(dofs))).copy()
@@ -377,5 +378,5 @@ class BoundClip:
             out += v[:, cols["au"]] @ self._gains
         if cols["dof"].size:
             out[:, self._dof_idx] += v[:, cols["dof"]] - self._dof_default
-        where = self.clip.source or f"clip {self.clip.name!r}"
+        where = self.clip.source or f"clip {excerpt(self.clip.name)}"
         return Pose(dofs.names, dofs.clamp(out, where=where))

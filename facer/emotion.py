@@ -65,6 +65,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from facer.errors import excerpt
 from facer.errors import FacerError, NonFiniteError, UnknownNameError, shape_error
 from facer.facs import format_code, split_key
 
@@ -99,7 +100,7 @@ def _check_aus(aus: Mapping[str, float], what: str) -> dict[str, float]:
         split_key(key, what)
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
                                                              np.integer)):
-            raise TypeError(f"{what}: {key}: expected a number, got {value!r}")
+            raise TypeError(f"{what}: {key}: expected a number, got {excerpt(value)}")
         value = float(value)
         if not (math.isfinite(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{what}: {key}: expected an intensity in 0..1, got {value}")
@@ -129,17 +130,17 @@ class Preset:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
-            raise ValueError(f"preset name: expected a non-empty string, got {self.name!r}")
+            raise ValueError(f"preset name: expected a non-empty string, got {excerpt(self.name)}")
         at = tuple(float(v) for v in self.at)
         if len(at) != 2:
-            raise shape_error(f"preset {self.name!r}: at", "(valence, arousal)", at)
+            raise shape_error(f"preset {excerpt(self.name)}: at", "(valence, arousal)", at)
         if not all(math.isfinite(v) and -1.0 <= v <= 1.0 for v in at):
-            raise ValueError(f"preset {self.name!r}: at: expected (valence, arousal) in "
+            raise ValueError(f"preset {excerpt(self.name)}: at: expected (valence, arousal) in "
                              f"[-1, 1]², got {at}")
         object.__setattr__(self, "at", at)
-        object.__setattr__(self, "aus", _check_aus(self.aus, f"preset {self.name!r}"))
+        object.__setattr__(self, "aus", _check_aus(self.aus, f"preset {excerpt(self.name)}"))
         object.__setattr__(self, "variants", {
-            str(k): _check_aus(v, f"preset {self.name!r} variant {k!r}")
+            str(k): _check_aus(v, f"preset {excerpt(self.name)} variant {excerpt(k)}")
             for k, v in self.variants.items()})
 
     @property
@@ -150,7 +151,7 @@ class Preset:
     def variant(self, name: str) -> Preset:
         """This preset with the AUs of variant ``name`` (same point and source)."""
         if name not in self.variants:
-            raise UnknownNameError("variant", [name], self.variants, f"preset {self.name!r}")
+            raise UnknownNameError("variant", [name], self.variants, f"preset {excerpt(self.name)}")
         return replace(self, aus=dict(self.variants[name]), variants={})
 
 
@@ -245,12 +246,12 @@ class EmotionPlane:
             raise shape_error("names", f"{n} names", len(self.names))
         if (np.abs(pts) > 1.0).any():
             i = int(np.flatnonzero((np.abs(pts) > 1.0).any(axis=1))[0])
-            raise ValueError(f"preset {self.names[i]!r}: expected a point in [-1, 1]², got "
+            raise ValueError(f"preset {excerpt(self.names[i])}: expected a point in [-1, 1]², got "
                              f"{tuple(pts[i])}")
         d = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(n) * 9.0
         if (d < POINT_TOLERANCE).any():
             i, j = np.argwhere(d < POINT_TOLERANCE)[0]
-            raise ValueError(f"presets {self.names[i]!r} and {self.names[j]!r} are at one point "
+            raise ValueError(f"presets {excerpt(self.names[i])} and {excerpt(self.names[j])} are at one point "
                              f"{tuple(pts[i])}")
         origin = np.flatnonzero(np.linalg.norm(pts, axis=1) < POINT_TOLERANCE)
         if origin.size == 0:
@@ -277,7 +278,7 @@ class EmotionPlane:
 
     def __repr__(self) -> str:
         return (f"EmotionPlane({len(self.names)} presets, {len(self.dof_names)} DOFs, "
-                f"method={self.method!r})")
+                f"method={excerpt(self.method)})")
 
     # -- construction from a character --------------------------------------------------
     @classmethod
@@ -293,7 +294,7 @@ class EmotionPlane:
             presets = load_presets()
         if isinstance(presets, str):
             raise TypeError(f"EmotionPlane.for_character: presets: expected a mapping or "
-                            f"iterable of Preset, got the string {presets!r} (pass the "
+                            f"iterable of Preset, got the string {excerpt(presets)} (pass the "
                             f"blending method as method=...)")
         plist = list(presets.values() if isinstance(presets, Mapping) else presets)
         for p in plist:

@@ -112,11 +112,15 @@ class UnknownNameError(FacerError, ValueError):
         self.known = list(known)
         self.where = where
         hints = []
-        for name in self.unknown:
+        for name in self.unknown[:10]:
+            if not isinstance(name, str) or len(name) > 2 * EXCERPT_CHARS:
+                continue  # too long to be a misspelling (and difflib is quadratic)
             close = difflib.get_close_matches(name, self.known, n=3)
             if close:
-                hints.append(f"{name!r}: did you mean {', '.join(close)}?")
-        names = ", ".join(repr(u) for u in self.unknown)
+                hints.append(f"{excerpt(name)}: did you mean {', '.join(close)}?")
+        names = ", ".join(excerpt(u) for u in self.unknown[:10])
+        if len(self.unknown) > 10:
+            names += f", ... ({len(self.unknown) - 10} more)"
         plural = "s" if len(self.unknown) != 1 else ""
         msg = f"unknown {kind}{plural} {names}"
         if hints:

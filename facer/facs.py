@@ -44,7 +44,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from facer.errors import FormatError, NonFiniteError, ShapeError, UnknownNameError
+from facer.errors import (EXCERPT_CHARS, FormatError, NonFiniteError, ShapeError, UnknownNameError,
+                          excerpt)
+from facer.numbers import is_float_text, to_float
 from facer.tomlpos import TomlPositions, read_toml, toml_error  # noqa: F401 (re-export)
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -164,13 +166,13 @@ def _build_catalogue() -> dict[int, AU]:
 #: FACS number -> :class:`AU`, in number order.
 AU_CATALOGUE: Mapping[int, AU] = _build_catalogue()
 
-_KEY_RE = re.compile(r"AU(\d+)([LR]?)")
+_KEY_RE = re.compile(r"AU([0-9]{1,3})([LR]?)")  # ASCII digits; AU numbers < 1000
 
 
 def au_key(number: int, side: str = "") -> str:
     """``au_key(12, "L") -> "AU12L"``; ``side`` is ``""``, ``"L"`` or ``"R"``."""
     if side not in ("", "L", "R"):
-        raise ValueError(f"AU side: expected '', 'L' or 'R', got {side!r}")
+        raise ValueError(f"AU side: expected '', 'L' or 'R', got {excerpt(side)}")
     return f"AU{int(number)}{side}"
 
 
@@ -180,7 +182,7 @@ def split_key(key: str, where: str | None = None) -> tuple[int, str]:
     prefix = f"{where}: " if where else ""
     if m is None:
         raise FormatError(f"{prefix}expected an AU key like 'AU12', 'AU12L' or 'AU12R', "
-                          f"got {key!r}")
+                          f"got {excerpt(key)}")
     number = int(m.group(1))
     if number not in AU_CATALOGUE:
         raise UnknownNameError("AU", [key], [a.key for a in AU_CATALOGUE.values()], where)
@@ -271,13 +273,13 @@ class LetterTable(MutableMapping[str, float]):
     # -- checks -------------------------------------------------------------------------
     def _letter(self, letter: str) -> str:
         if not isinstance(letter, str) or letter.upper() not in self.LETTERS:
-            raise KeyError(f"intensity letter: expected one of A B C D E, got {letter!r}")
+            raise KeyError(f"intensity letter: expected one of A B C D E, got {excerpt(letter)}")
         return letter.upper()
 
     @staticmethod
     def _value(letter: str, value: float) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-            raise TypeError(f"intensity letter {letter}: expected a number, got {value!r}")
+            raise TypeError(f"intensity letter {letter}: expected a number, got {excerpt(value)}")
         value = float(value)
         if not (0.0 < value <= 1.0):
             raise ValueError(f"intensity letter {letter}: expected a value in (0, 1], got {value}")
@@ -310,12 +312,16 @@ class CodeError(FormatError):
         self.code = code
         self.column = column
         if path is None and line is None:
-            text = (f"FACS code {code!r}, column {column}: {message}\n    {code}\n    "
-                    + " " * (column - 1) + "^")
+            lo = max(0, min(column - 1 - EXCERPT_CHARS // 2, len(code) - EXCERPT_CHARS))
+            shown = ("..." if lo else "") + code[lo:lo + EXCERPT_CHARS] + (
+                "..." if lo + EXCERPT_CHARS < len(code) else "")
+            text = (f"FACS code {excerpt(code)}, column {column}: {message}\n    {shown}\n    "
+                    + " " * (column - 1 - lo + (3 if lo else 0)) + "^")
             super().__init__(text)
         else:
             c = None if col is None else col + column - 1
-            super().__init__(f"{message} (in FACS code {code!r}, column {column})", path, line, c)
+            super().__init__(f"{message} (in FACS code {excerpt(code)}, column {column})", path,
+                             line, c)
 
 
 @dataclass(frozen=True)
@@ -340,12 +346,14 @@ def _parse_term(text: str, start: int, code: str, letters: LetterTable, err) -> 
     if text[i:i + 2].upper() == "AU":
         i += 2
     j = i
-    while i < n and text[i].isdigit():
+    while i < n and text[i] in "0123456789":   # ASCII digits (str.isdigit takes '²')
         i += 1
     if i == j:
         got = repr(text[i]) if i < n else "the end of the term"
         raise err("expected an AU number (like 12, L12, AU12L, 5B)"
                   f", got {got}", col())
+    if i - j > 3:
+        raise err(f"expected an AU number of at most 3 digits, got {i - j} digits", start + j)
     number = int(text[j:i])
     number_col = start + j
     if number not in AU_CATALOGUE:
@@ -368,22 +376,21 @@ def _parse_term(text: str, start: int, code: str, letters: LetterTable, err) -> 
         k = i + rest.index(":") + 1
         num = text[k:].strip()
         num_col = start + k + (len(text[k:]) - len(text[k:].lstrip()))
-        try:
-            value = float(num)
-        except ValueError:
-            raise err(f"AU{number}{side}: expected a number after ':', got {num!r}", num_col) \
-                from None
+        if not is_float_text(num):
+            raise err(f"AU{number}{side}: expected a number after ':', got {excerpt(num)}",
+                      num_col)
+        value = float(num)
         if not math.isfinite(value) or not 0.0 <= value <= 1.0:
             raise err(f"AU{number}{side}: expected an intensity in 0..1, got {num}", num_col)
     elif rest[0].isalpha() and len(rest.rstrip()) == 1:
         letter = rest[0].upper()
         if letter not in LetterTable.LETTERS:
-            raise err(f"unknown intensity letter {rest[0]!r}; letters: {letters.describe()}",
+            raise err(f"unknown intensity letter {excerpt(rest[0])}; letters: {letters.describe()}",
                       col())
         value = letters[letter]
     else:
         raise err(f"after AU{number}{side}: expected an intensity letter A-E, ':value', "
-                  f"'+' or the end, got {rest!r}", col())
+                  f"'+' or the end, got {excerpt(rest)}", col())
     return _Term(number, side, value, start)
 
 
@@ -460,7 +467,7 @@ def format_code(au: Mapping[str, float], letters: LetterTable | Mapping[str, flo
         value = au[key]
         if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
                                                              np.integer)):
-            raise TypeError(f"format_code: {key}: expected a number, got {value!r}")
+            raise TypeError(f"format_code: {key}: expected a number, got {excerpt(value)}")
         value = float(value)
         if not math.isfinite(value) or not 0.0 <= value <= 1.0:
             raise ValueError(f"format_code: {key}: expected an intensity in 0..1, got {value}")
@@ -535,11 +542,12 @@ class AUMap:
             for dof, gain in gains.items():
                 if not _is_number(gain):
                     raise FormatError(f"AU map {key}.{dof}: expected a number (gain), got "
-                                      f"{gain!r}", *self._loc((key, dof), value=True))
-                if not math.isfinite(float(gain)):
+                                      f"{excerpt(gain)}", *self._loc((key, dof), value=True))
+                if isinstance(gain, float) and not math.isfinite(gain):
                     raise NonFiniteError(f"{self._where((key, dof)) or 'AU map'}: {key}.{dof}: "
                                          f"expected a finite gain, got {gain}")
-                row[str(dof)] = float(gain)
+                row[str(dof)] = to_float(gain, f"AU map {key}.{dof}: gain",
+                                         self._loc((key, dof), value=True))
             clean[key] = row
         self._entries = {k: clean[k] for k in sorted(clean, key=_key_order)}
         self.keys: tuple[str, ...] = tuple(self._entries)
@@ -554,11 +562,13 @@ class AUMap:
         description = data.pop("description", "")
         for field, value in (("name", name), ("description", description)):
             if not isinstance(value, str):
-                raise pos.error(f"{field}: expected a string, got {value!r}", (field,), value=True)
+                raise pos.error(f"{field}: expected a string, got {excerpt(value)}", (field,),
+                                value=True)
         for key, value in data.items():
             if not isinstance(value, dict):
-                raise pos.error(f"{key!r}: expected a table [{key}] of DOF = gain (or the "
-                                f"string keys name, description), got {value!r}", (key,))
+                raise pos.error(f"{excerpt(key)}: expected a table [AU key] of DOF = gain (or "
+                                f"the string keys name, description), got {excerpt(value)}",
+                                (key,))
         return cls(data, name=name, description=description, path=path, positions=pos)
 
     # -- lookups ------------------------------------------------------------------------
@@ -577,7 +587,7 @@ class AUMap:
         return len(self._entries)
 
     def __repr__(self) -> str:
-        return f"AUMap({self.name!r}, {len(self)} AUs: {', '.join(self.keys[:8])}" + (
+        return f"AUMap({excerpt(self.name)}, {len(self)} AUs: {', '.join(self.keys[:8])}" + (
             ", ...)" if len(self) > 8 else ")")
 
     @property
@@ -633,7 +643,7 @@ class AUMap:
         ``"warn"`` (a zero row and a warning naming the AUs) or ``"ignore"`` (a zero row).
         """
         if missing not in ("error", "warn", "ignore"):
-            raise ValueError(f"missing: expected 'error', 'warn' or 'ignore', got {missing!r}")
+            raise ValueError(f"missing: expected 'error', 'warn' or 'ignore', got {excerpt(missing)}")
         self.validate(dofs)
         out = np.zeros((len(au_keys), len(dofs)), dtype=np.float64)
         absent = []

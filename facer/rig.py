@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 
 from facer.dof import DOF, DOF_KINDS, DOFSet, Pose
+from facer.errors import excerpt
 from facer.errors import (
     CycleError,
     DuplicateNameError,
@@ -92,7 +93,7 @@ def parse_axis(axis: int | str, where: str = "joint binding") -> int:
     ok = isinstance(axis, (int, str, np.integer)) and not isinstance(axis, bool)
     key = str(axis).strip().lower() if ok else None
     if key not in _AXES:
-        raise FormatError(f"{where}: expected an axis 0, 1, 2 or x, y, z, got {axis!r}")
+        raise FormatError(f"{where}: expected an axis 0, 1, 2 or x, y, z, got {excerpt(axis)}")
     return _AXES[key]
 
 
@@ -111,18 +112,18 @@ class Group:
 
     def __post_init__(self) -> None:
         if not isinstance(self.master, str) or not self.master:
-            raise TypeError(f"Group master: expected a DOF name, got {self.master!r}")
+            raise TypeError(f"Group master: expected a DOF name, got {excerpt(self.master)}")
         if not isinstance(self.slaves, Mapping):
-            raise TypeError(f"group {self.master!r}: expected slaves as {{name: gain}}, "
+            raise TypeError(f"group {excerpt(self.master)}: expected slaves as {{name: gain}}, "
                             f"got {type(self.slaves).__name__}")
         slaves: dict[str, float] = {}
         for name, gain in self.slaves.items():
             number = isinstance(gain, (int, float, np.integer, np.floating))
             if not number or isinstance(gain, bool):
-                raise TypeError(f"group {self.master!r}: gain of slave {name!r} must be a number, "
-                                f"got {gain!r}")
+                raise TypeError(f"group {excerpt(self.master)}: gain of slave {excerpt(name)} must be a number, "
+                                f"got {excerpt(gain)}")
             if not math.isfinite(gain):
-                raise NonFiniteError(f"group {self.master!r}: gain of slave {name!r} must be "
+                raise NonFiniteError(f"group {excerpt(self.master)}: gain of slave {excerpt(name)} must be "
                                      f"finite, got {gain}")
             slaves[str(name)] = float(gain)
         object.__setattr__(self, "slaves", slaves)
@@ -135,7 +136,7 @@ class Group:
         return hash((self.master, tuple(self.slaves.items())))
 
     def __repr__(self) -> str:
-        return f"Group({self.master!r}, {dict(self.slaves)!r})"
+        return f"Group({excerpt(self.master)}, {dict(self.slaves)!r})"
 
 
 @dataclass(frozen=True)
@@ -206,8 +207,8 @@ class Rig:
             shown = f"{item[0]} = {stmt.text}" if mapping else stmt.text
             if j in self._compiled:
                 raise DuplicateNameError(
-                    f"{at + ': ' if at else ''}DOF {target!r} is the target of two expressions: "
-                    f"{self._shown[j]!r} and {shown!r}")
+                    f"{at + ': ' if at else ''}DOF {excerpt(target)} is the target of two expressions: "
+                    f"{excerpt(self._shown[j])} and {excerpt(shown)}")
             expr = stmt.expression
             if at != expr.where:
                 expr = Expression(expr.text, expr.tree, at)
@@ -223,7 +224,7 @@ class Rig:
                 raise TypeError(f"groups: expected Group objects, got {type(g).__name__}")
             at = self._at("groups", g.master) or "group"
             m = dofs.index(g.master, where=f"{at} (master)")
-            slave_idx = dofs.indices(g.slaves, where=f"{at} {g.master!r} (slaves)")
+            slave_idx = dofs.indices(g.slaves, where=f"{at} {excerpt(g.master)} (slaves)")
             for s, gain in zip(slave_idx, g.slaves.values()):
                 row = masters_of.setdefault(int(s), {})
                 row[m] = row.get(m, 0.0) + gain
@@ -263,10 +264,10 @@ class Rig:
         by_target: dict[str, str] = {}
         for dof, target in self.morph_bindings.items():
             if not isinstance(target, str):
-                raise TypeError(f"{at}: DOF {dof!r} must bind a morph target name, got {target!r}")
+                raise TypeError(f"{at}: DOF {excerpt(dof)} must bind a morph target name, got {excerpt(target)}")
             if target in by_target:
-                raise DuplicateNameError(f"{at}: morph target {target!r} is bound to both "
-                                         f"{by_target[target]!r} and {dof!r}")
+                raise DuplicateNameError(f"{at}: morph target {excerpt(target)} is bound to both "
+                                         f"{excerpt(by_target[target])} and {excerpt(dof)}")
             by_target[target] = dof
 
         self.joint_bindings: dict[str, tuple[str, int]] = {}
@@ -276,11 +277,11 @@ class Rig:
         for dof, binding in (joint_bindings or {}).items():
             if (not isinstance(binding, (tuple, list)) or len(binding) != 2
                     or not isinstance(binding[0], str)):
-                raise TypeError(f"{at}: DOF {dof!r} must bind (joint name, axis), got {binding!r}")
-            key = (binding[0], parse_axis(binding[1], where=f"{at}: DOF {dof!r}"))
+                raise TypeError(f"{at}: DOF {excerpt(dof)} must bind (joint name, axis), got {excerpt(binding)}")
+            key = (binding[0], parse_axis(binding[1], where=f"{at}: DOF {excerpt(dof)}"))
             if key in by_axis:
-                raise DuplicateNameError(f"{at}: joint {key[0]!r} axis {'xyz'[key[1]]} is bound to "
-                                         f"both {by_axis[key]!r} and {dof!r}")
+                raise DuplicateNameError(f"{at}: joint {excerpt(key[0])} axis {'xyz'[key[1]]} is bound to "
+                                         f"both {excerpt(by_axis[key])} and {excerpt(dof)}")
             by_axis[key] = dof
             self.joint_bindings[dof] = key
         self._morph_cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
@@ -357,7 +358,7 @@ class Rig:
         inputs = ", ".join(f"{self.names[d]}={R[d, frame]:.6g}" for d in compiled.dependencies)
         prefix = f"{where}: " if where else ""
         raise NonFiniteError(
-            f"{prefix}DOF {self.names[j]!r}: expression {self._shown[j]!r} gave {value[frame]} "
+            f"{prefix}DOF {excerpt(self.names[j])}: expression {excerpt(self._shown[j])} gave {value[frame]} "
             f"at frame {frame} (inputs {inputs}); expected a finite value")
 
     def __call__(self, values) -> np.ndarray:
@@ -475,8 +476,8 @@ class Rig:
         for target, expr in bound.named_expressions().items():
             if target in expressions:
                 raise DuplicateNameError(
-                    f"{where + ': ' if where else ''}DOF {target!r} has an expression in both "
-                    f"rigs: {expressions[target].text!r} and {expr.text!r}")
+                    f"{where + ': ' if where else ''}DOF {excerpt(target)} has an expression in both "
+                    f"rigs: {expressions[target].text!r} and {excerpt(expr.text)}")
             expressions[target] = expr
         for mine, theirs, what in ((self.morph_bindings, bound.morph_bindings, "morph"),
                                    (self.joint_bindings, bound.joint_bindings, "joint")):
@@ -534,22 +535,22 @@ class Rig:
         known = {"dofs", "groups", "expressions", "morphs", "joints"}
         for k in data:
             if k not in known:
-                fail(f"unknown key {k!r}; expected one of {', '.join(sorted(known))}", "", k)
+                fail(f"unknown key {excerpt(k)}; expected one of {', '.join(sorted(known))}", "", k)
         raw_dofs = data.get("dofs")
         if not isinstance(raw_dofs, Mapping) or not raw_dofs:
             fail("expected a [dofs.NAME] table for every DOF", "dofs")
         dofs = []
         for name, spec in raw_dofs.items():
             if not isinstance(spec, Mapping):
-                fail(f"DOF {name!r}: expected a table (default, min, max, kind), got {spec!r}",
+                fail(f"DOF {excerpt(name)}: expected a table (default, min, max, kind), got {excerpt(spec)}",
                      "dofs", name)
             extra = set(spec) - {"default", "min", "max", "kind"}
             if extra:
-                fail(f"DOF {name!r}: unknown key(s) {', '.join(sorted(map(repr, extra)))}; "
+                fail(f"DOF {excerpt(name)}: unknown key(s) {', '.join(sorted(map(repr, extra)))}; "
                      f"expected default, min, max, kind", "dofs", name)
             kind = spec.get("kind", "other")
             if kind not in DOF_KINDS:
-                fail(f"DOF {name!r}: expected kind one of {', '.join(DOF_KINDS)}, got {kind!r}",
+                fail(f"DOF {excerpt(name)}: expected kind one of {', '.join(DOF_KINDS)}, got {excerpt(kind)}",
                      "dofs", name)
             try:
                 dofs.append(DOF(name, spec.get("default", 0.0), spec.get("min", -math.inf),
@@ -562,7 +563,7 @@ class Rig:
             fail("expected [groups.MASTER] tables of slave = gain", "groups")
         for master, slaves in raw_groups.items():
             if not isinstance(slaves, Mapping):
-                fail(f"group {master!r}: expected slave = gain entries, got {slaves!r}",
+                fail(f"group {excerpt(master)}: expected slave = gain entries, got {excerpt(slaves)}",
                      "groups", master)
             try:
                 groups.append(Group(master, slaves))
@@ -577,7 +578,7 @@ class Rig:
         elif isinstance(expressions, list):
             for i, e in enumerate(expressions):
                 if not isinstance(e, str):
-                    fail(f"expressions: expected strings \"target = expr\", got {e!r}",
+                    fail(f"expressions: expected strings \"target = expr\", got {excerpt(e)}",
                          "expressions", i)
         else:
             fail("expected expressions as a list of \"target = expr\" strings or a table",
@@ -593,8 +594,8 @@ class Rig:
             m = (re.fullmatch(r"(.+)\.(x|y|z|rx|ry|rz|0|1|2)", spec)
                  if isinstance(spec, str) else None)
             if m is None:
-                fail(f"joint binding of {dof!r}: expected \"joint.axis\" with axis x, y or z, "
-                     f"got {spec!r}", "joints", dof)
+                fail(f"joint binding of {excerpt(dof)}: expected \"joint.axis\" with axis x, y or z, "
+                     f"got {excerpt(spec)}", "joints", dof)
             joints[dof] = (m.group(1), parse_axis(m.group(2)))
         return cls(DOFSet(dofs), groups, expressions, morphs, joints,
                    where=locate.label if locate else where)

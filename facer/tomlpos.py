@@ -318,11 +318,18 @@ class TomlPositions:
                 start = i
                 parts, i = self._key(self._skip_space(i + 1))
                 table = self._resolve(tuple(parts))
+                self._prefixes(table, start)
                 self.keys[table] = self._lc(start)
                 i = self._skip_line(self._close(i, "]"))
             else:
                 j = self._key_value(i, table)
                 i = j if j > i else self._skip_comment(i + 1)  # always make progress
+
+    def _prefixes(self, path: tuple, start: int, first: int = 1) -> None:
+        """The tables a dotted key or header implies (``[a.b]`` makes ``a``) are where the
+        first key that implies them is."""
+        for k in range(first, len(path)):
+            self.keys.setdefault(path[:k], self._lc(start))
 
     def _close(self, i: int, bracket: str) -> int:
         i = self._skip_space(i)
@@ -347,6 +354,7 @@ class TomlPositions:
         if not parts:
             return start
         path = (*table, *parts)
+        self._prefixes(path, start, len(table) + 1)
         self.keys[path] = self._lc(start)
         i = self._skip_space(i)
         if i < len(self.text) and self.text[i] == "=":

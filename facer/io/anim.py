@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING
 
 from facer.channel import Channel, ChannelKeyError
 from facer.clip import Clip, ClipChannel
+from facer.errors import excerpt
 from facer.errors import FormatError
 from facer.io.cse169 import AnimData, CSE169Warning, joint_dof_names, parse_anim, read_skel
 from facer.io.text import read_text
@@ -85,11 +86,11 @@ def _joint_targets(data: AnimData, character: Character | None,
     if character is not None:
         skeleton = character.skeleton
         if skeleton is None:
-            raise FormatError(f"an .anim drives joints; character {character.name!r} has no "
+            raise FormatError(f"an .anim drives joints; character {excerpt(character.name)} has no "
                               f"skeleton", where)
         if len(skeleton) != n_joints:
             raise FormatError(f"expected {3 + 3 * len(skeleton)} channels for the "
-                              f"{len(skeleton)} joints of {character.name!r}, got "
+                              f"{len(skeleton)} joints of {excerpt(character.name)}, got "
                               f"{len(data.channels)} ({n_joints} joints)", where)
         by_axis = {binding: dof for dof, binding in character.rig.joint_bindings.items()}
         targets = []
@@ -99,8 +100,8 @@ def _joint_targets(data: AnimData, character: Character | None,
                 if dof is None:
                     ch = data.channels[3 + 3 * j + a]
                     raise FormatError(f"channel {3 + 3 * j + a} animates joint {j} "
-                                      f"({joint!r}) about {'xyz'[a]}, but no DOF of "
-                                      f"{character.name!r} drives that axis", where, ch.line)
+                                      f"({excerpt(joint)}) about {'xyz'[a]}, but no DOF of "
+                                      f"{excerpt(character.name)} drives that axis", where, ch.line)
                 targets.append(dof)
         return targets
     if joint_names is not None:

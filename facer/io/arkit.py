@@ -28,6 +28,7 @@ from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from pathlib import Path
 
+from facer.errors import excerpt
 from facer.errors import FormatError, UnknownNameError
 from facer.tomlpos import read_toml
 
@@ -140,7 +141,7 @@ def _load_table(path: str) -> tuple[dict[str, dict[str, float]], dict[str, dict[
         gains = {}
         for au, gain in entries.items():
             if isinstance(gain, bool) or not isinstance(gain, (int, float)):
-                raise pos.error(f"[{table}] {au}: expected a number (gain), got {gain!r}",
+                raise pos.error(f"[{table}] {au}: expected a number (gain), got {excerpt(gain)}",
                                 (*keypath, au), value=True)
             gains[au] = float(gain)
         return gains

@@ -67,6 +67,7 @@ import numpy as np
 
 from facer.channel import Channel
 from facer.clip import Clip, ClipChannel
+from facer.errors import excerpt
 from facer.errors import FormatError
 from facer.io.text import read_text
 
@@ -136,12 +137,12 @@ class _Table:
             try:
                 out[r] = float(text)
             except ValueError:
-                raise FormatError(f"expected a number in column {self.names[index]!r} "
-                                  f"({what}), got {text!r}", self.path, self.lines[r],
+                raise FormatError(f"expected a number in column {excerpt(self.names[index])} "
+                                  f"({what}), got {excerpt(text)}", self.path, self.lines[r],
                                   self._col(row, index)) from None
             if not math.isfinite(out[r]):
-                raise FormatError(f"expected a finite number in column {self.names[index]!r},"
-                                  f" got {text!r}", self.path, self.lines[r],
+                raise FormatError(f"expected a finite number in column {excerpt(self.names[index])},"
+                                  f" got {excerpt(text)}", self.path, self.lines[r],
                                   self._col(row, index))
         return out
 
@@ -218,7 +219,7 @@ def _clip(table: _Table, times: np.ndarray, good: np.ndarray,
           channels: Mapping[str, tuple[np.ndarray, int]], gaps: str, name: str) -> Clip:
     """AU channels from per-row samples; ``good`` (rows,) marks the usable rows."""
     if gaps not in ("bridge", "hold"):
-        raise ValueError(f"gaps: expected 'bridge' or 'hold', got {gaps!r}")
+        raise ValueError(f"gaps: expected 'bridge' or 'hold', got {excerpt(gaps)}")
     if not good.any():
         raise FormatError("expected at least one row with a tracked face, got none",
                           table.path, table.lines[0])
@@ -250,7 +251,7 @@ def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge
                           "'AUxx_r'), got other columns", table.path, 1)
     for need in ("timestamp", "success"):
         if table.column(need) is None:
-            raise FormatError(f"expected a column {need!r} in the OpenFace header",
+            raise FormatError(f"expected a column {excerpt(need)} in the OpenFace header",
                               table.path, 1)
     if fmt == "openface2":
         ids = table.numbers(table.column("face_id"), "face id")
@@ -310,7 +311,7 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge") -> Clip:
                                   table.path, table.lines[r], table._col(row, t_col)) from None
     elif f_col is not None:
         if not (math.isfinite(fps) and fps > 0):
-            raise ValueError(f"fps: expected a positive number, got {fps!r}")
+            raise ValueError(f"fps: expected a positive number, got {excerpt(fps)}")
         times = table.numbers(f_col, "frame number") / fps
     else:
         raise FormatError("expected a 'frame' or 'approx_time' column in the Py-Feat CSV",
@@ -345,7 +346,7 @@ def timecode_seconds(codes: Sequence[str], rate: float | None = None,
         m = _TIMECODE.fullmatch(code)
         if m is None:
             path, lines = where if where else (None, [None] * len(codes))
-            raise FormatError(f"expected a timecode HH:MM:SS:FF[.sub], got {code!r}",
+            raise FormatError(f"expected a timecode HH:MM:SS:FF[.sub], got {excerpt(code)}",
                               path, lines[i], 1)
         parts[i] = [float(g) for g in m.groups()]
     if rate is None:
@@ -375,7 +376,7 @@ def read_livelink(path: PathArg, table: Mapping[str, Mapping[str, float]] | None
                           "BlendShapeCount), got other columns", data.path, 1)
     if rotation_units not in ("radians", "degrees"):
         raise ValueError(f"rotation_units: expected 'radians' or 'degrees', got "
-                         f"{rotation_units!r}")
+                         f"{excerpt(rotation_units)}")
     table = load_arkit_table() if table is None else table
     times = timecode_seconds([r[0] for r in data.rows], timecode_fps,
                              (data.path, data.lines))

@@ -56,6 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 from facer.channel import EXTRAPOLATION_MODES, TANGENT_RULES, Channel, ChannelKeyError, Key
 from facer.clip import Clip, ClipChannel, ClipError, target_kind
+from facer.errors import excerpt
 from facer.errors import FacerError, FormatError, UnknownNameError
 from facer.io.atomic import atomic_path
 from facer.tomlpos import TomlPositions, loads, read_toml
@@ -161,30 +162,30 @@ def _clip(data: dict[str, Any], pos: TomlPositions, character: Character | None)
         raise UnknownNameError("clip key", unknown, TOP_KEYS, pos.label((unknown[0],)))
     name = data.get("name", Path(path).stem)
     if not isinstance(name, str):
-        raise pos.error(f"name: expected a string, got {name!r}", ("name",), value=True)
+        raise pos.error(f"name: expected a string, got {excerpt(name)}", ("name",), value=True)
     fps = data.get("fps", 30.0)
     if not _is_number(fps) or not (math.isfinite(fps) and fps > 0):
-        raise pos.error(f"fps: expected a positive number, got {fps!r}", ("fps",), value=True)
+        raise pos.error(f"fps: expected a positive number, got {excerpt(fps)}", ("fps",), value=True)
     trange = data.get("range")
     if trange is not None:
         if (not isinstance(trange, list) or len(trange) != 2
                 or not all(_is_number(x) and math.isfinite(x) for x in trange)):
-            raise pos.error(f"range: expected [t0, t1] (two numbers), got {trange!r}",
+            raise pos.error(f"range: expected [t0, t1] (two numbers), got {excerpt(trange)}",
                             ("range",), value=True)
         if trange[1] < trange[0]:
             raise pos.error(f"range: expected t0 <= t1, got [{trange[0]}, {trange[1]}]",
                             ("range",), value=True)
     loop = data.get("loop", False)
     if not isinstance(loop, bool):
-        raise pos.error(f"loop: expected true or false, got {loop!r}", ("loop",), value=True)
+        raise pos.error(f"loop: expected true or false, got {excerpt(loop)}", ("loop",), value=True)
     method = data.get("emotion_method")
     if method is not None and not isinstance(method, str):
-        raise pos.error(f"emotion_method: expected a string, got {method!r}",
+        raise pos.error(f"emotion_method: expected a string, got {excerpt(method)}",
                         ("emotion_method",), value=True)
     default_tangent = _tangent_word(data.get("tangents", "smooth"), pos, ("tangents",))
     letters_data = data.get("letters", {})
     if not isinstance(letters_data, dict):
-        raise pos.error(f"letters: expected a table like {{ C = 0.6 }}, got {letters_data!r}",
+        raise pos.error(f"letters: expected a table like {{ C = 0.6 }}, got {excerpt(letters_data)}",
                         ("letters",), value=True)
     try:
         letters = LetterTable(letters_data)
@@ -235,7 +236,7 @@ def _tangent_word(value: Any, pos: TomlPositions, keypath: tuple) -> str | float
     if _is_number(value) and math.isfinite(value):
         return float(value)
     raise pos.error(f"expected a tangent ({', '.join(TANGENT_RULES)} or a number), got "
-                    f"{value!r}", keypath, value=True)
+                    f"{excerpt(value)}", keypath, value=True)
 
 
 def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tangent: str | float,
@@ -250,7 +251,7 @@ def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tange
                         "or preset:<name>), got none", here)
     target = table["target"]
     if not isinstance(target, str) or not target.strip():
-        raise pos.error(f"target: expected a name, got {target!r}", (*here, "target"), value=True)
+        raise pos.error(f"target: expected a name, got {excerpt(target)}", (*here, "target"), value=True)
     try:
         kind, _ = target_kind(target)
     except FacerError as err:
@@ -262,7 +263,7 @@ def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tange
     elif isinstance(extrap, list) and len(extrap) == 2:
         ex_paths = [(*here, "extrapolate", 0), (*here, "extrapolate", 1)]
     else:
-        raise pos.error(f"extrapolate: expected a mode or [before, after], got {extrap!r}",
+        raise pos.error(f"extrapolate: expected a mode or [before, after], got {excerpt(extrap)}",
                         (*here, "extrapolate"), value=True)
     for mode, p in zip(extrap, ex_paths):
         if not isinstance(mode, str) or mode.strip().lower() not in EXTRAPOLATION_MODES:
@@ -278,21 +279,21 @@ def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tange
         kp = (*here, "keys", k)
         if not isinstance(item, list) or not 2 <= len(item) <= 4:
             raise pos.error(f"key {k}: expected [time, value], [time, value, tangent] or "
-                            f"[time, value, tangent_in, tangent_out], got {item!r}", kp, value=True)
+                            f"[time, value, tangent_in, tangent_out], got {excerpt(item)}", kp, value=True)
         t, v = item[0], item[1]
         if not _is_number(t):
-            raise pos.error(f"key {k}: expected a number (time), got {t!r}", (*kp, 0), value=True)
+            raise pos.error(f"key {k}: expected a number (time), got {excerpt(t)}", (*kp, 0), value=True)
         if isinstance(v, str):
             if kind != "au":
                 raise pos.error(f"key {k}: intensity letters are for AU channels; channel "
-                                f"{target!r} needs a number, got {v!r}", (*kp, 1), value=True)
+                                f"{excerpt(target)} needs a number, got {excerpt(v)}", (*kp, 1), value=True)
             letter = v.strip().upper()
             if letter not in letters:
                 raise pos.error(f"key {k}: expected an intensity letter A-E or a number, got "
-                                f"{v!r}; letters: {letters.describe()}", (*kp, 1), value=True)
+                                f"{excerpt(v)}; letters: {letters.describe()}", (*kp, 1), value=True)
             v = letters[letter]
         elif not _is_number(v):
-            raise pos.error(f"key {k}: expected a number (value), got {v!r}", (*kp, 1), value=True)
+            raise pos.error(f"key {k}: expected a number (value), got {excerpt(v)}", (*kp, 1), value=True)
         tin = _tangent_word(item[2], pos, (*kp, 2)) if len(item) > 2 else tangent
         tout = _tangent_word(item[3], pos, (*kp, 3)) if len(item) > 3 else tin
         try:
@@ -307,7 +308,7 @@ def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tange
         k = err.index if err.index is not None else 0
         field = _KEY_FIELDS.index(err.field) if err.field in _KEY_FIELDS else 0
         item = keys_data[k] if k < len(keys_data) else []
-        raise pos.error(f"channel {target!r}: {err.message}",
+        raise pos.error(f"channel {excerpt(target)}: {err.message}",
                         (*here, "keys", k, min(field, max(len(item) - 1, 0))), value=True) from None
     try:
         return ClipChannel(target, ch, pos.label((*here, "target"), value=True))

@@ -54,6 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from facer.errors import excerpt
 from facer.errors import FormatError
 from facer.io.text import read_text
 
@@ -176,9 +177,9 @@ class _Tokens:
         try:
             value = float(t)
         except ValueError:
-            raise self.error(f"expected a number after {after}, got {t!r}", i) from None
+            raise self.error(f"expected a number after {after}, got {excerpt(t)}", i) from None
         if not math.isfinite(value):
-            raise self.error(f"expected a finite number after {after}, got {t!r}", i)
+            raise self.error(f"expected a finite number after {after}, got {excerpt(t)}", i)
         return value
 
     def count(self, after: str) -> int:
@@ -187,7 +188,7 @@ class _Tokens:
         try:
             n = int(t)
         except ValueError:
-            raise self.error(f"expected a count (a whole number >= 0) after {after}, got {t!r}",
+            raise self.error(f"expected a count (a whole number >= 0) after {after}, got {excerpt(t)}",
                              i) from None
         if n < 0:
             raise self.error(f"expected a count >= 0 after {after}, got {n}", i)
@@ -207,14 +208,14 @@ class _Tokens:
                     float(t)
                 except ValueError:
                     raise self.error(f"expected a number in {after} (value {k + 1} of {n}), "
-                                     f"got {t!r}", i0 + k) from None
+                                     f"got {excerpt(t)}", i0 + k) from None
             self.pos = len(self.texts)
             raise self.error(f"expected {n} numbers in {after}, got {len(chunk)} before the end "
                              "of the file (truncated?)")
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             k = int(bad[0])
-            raise self.error(f"expected a finite number in {after}, got {chunk[k]!r}", i0 + k)
+            raise self.error(f"expected a finite number in {after}, got {excerpt(chunk[k])}", i0 + k)
         self.pos += n
         return values
 
@@ -259,7 +260,7 @@ class _Tokens:
         if self.peek() == "{":
             self.skip_block()
             what = (what + " and " if what else "") + "a block"
-        self.warn(f"unknown keyword {word!r} in {context} skipped"
+        self.warn(f"unknown keyword {excerpt(word)} in {context} skipped"
                   + (f" (with {what})" if what else ""), i)
 
 
@@ -321,7 +322,7 @@ def parse_skel(text: str, path: PathArg | None = None) -> list[SkelJoint]:
             _parse_joint(toks, joints, -1)
             root_seen = True
         elif word in ("{", "}"):
-            raise toks.error(f"expected 'balljoint' at the top level, got {word!r}")
+            raise toks.error(f"expected 'balljoint' at the top level, got {excerpt(word)}")
         else:
             toks.skip_unknown("the top level")
     if not joints:
@@ -353,7 +354,7 @@ def _parse_joint(toks: _Tokens, joints: list[SkelJoint], parent: int) -> None:
     joints.append(None)  # type: ignore[arg-type]  # keep pre-order: children come after us
     line = toks.where(start)[0]
     while True:
-        _end_block(toks, f"joint {name!r}", open_at)
+        _end_block(toks, f"joint {excerpt(name)}", open_at)
         word = toks.peek()
         if word == "}":
             toks.pos += 1
@@ -362,27 +363,27 @@ def _parse_joint(toks: _Tokens, joints: list[SkelJoint], parent: int) -> None:
             if word == "pose":
                 pose_at = toks.pos
             toks.pos += 1
-            values[word] = toks.numbers(3, f"'{word}' of joint {name!r}")
+            values[word] = toks.numbers(3, f"'{word}' of joint {excerpt(name)}")
         elif word in _SKEL_LIMITS:
             axis = _SKEL_LIMITS[word]
             limit_at[axis] = toks.pos
             toks.pos += 1
-            lo, hi = toks.numbers(2, f"'{word}' of joint {name!r}")
+            lo, hi = toks.numbers(2, f"'{word}' of joint {excerpt(name)}")
             if lo > hi:
-                raise toks.error(f"expected min <= max in '{word}' of joint {name!r}, got "
+                raise toks.error(f"expected min <= max in '{word}' of joint {excerpt(name)}, got "
                                  f"{lo:g} {hi:g}", limit_at[axis])
             limits[axis] = (lo, hi)
         elif word == "balljoint":
             _parse_joint(toks, joints, index)
         elif word == "{":
-            raise toks.error(f"expected a keyword in joint {name!r}, got '{{'")
+            raise toks.error(f"expected a keyword in joint {excerpt(name)}, got '{{'")
         else:
-            toks.skip_unknown(f"joint {name!r}")
+            toks.skip_unknown(f"joint {excerpt(name)}")
     pose = values["pose"]
     clamped = np.clip(pose, limits[:, 0], limits[:, 1])
     if not np.array_equal(clamped, pose):
         axes = [a for a, p, c in zip("xyz", pose, clamped) if p != c]
-        toks.warn(f"pose {' '.join(f'{p:g}' for p in pose)} of joint {name!r} is outside its "
+        toks.warn(f"pose {' '.join(f'{p:g}' for p in pose)} of joint {excerpt(name)} is outside its "
                   f"limits on {', '.join(axes)}; clamped to "
                   f"{' '.join(f'{c:g}' for c in clamped)}", pose_at)
     joints[index] = SkelJoint(name, parent, values["offset"], values["boxmin"],
@@ -495,13 +496,13 @@ def parse_skin(text: str, path: PathArg | None = None) -> SkinData:
             toks.pos += 1
             name = toks.next("a material name after 'material'")
             if name in ("{", "}"):
-                raise toks.error(f"expected a material name after 'material', got {name!r}",
+                raise toks.error(f"expected a material name after 'material', got {excerpt(name)}",
                                  toks.pos - 1)
             materials[name] = _parse_material(toks, name)
             continue
         elif word in ("{", "}"):
             raise toks.error(f"expected a block keyword (positions, normals, texcoords, "
-                             f"skinweights, material, triangles, bindings), got {word!r}")
+                             f"skinweights, material, triangles, bindings), got {excerpt(word)}")
         else:
             toks.skip_unknown("the .skin file")
             continue
@@ -588,7 +589,7 @@ def _integers(toks: _Tokens, values: np.ndarray, i0: int, what: str, stride: int
     bad = np.flatnonzero(values != np.round(values))
     if bad.size:
         i = i0 + stride * int(bad[0])
-        raise toks.error(f"expected whole numbers for {what}, got {toks.texts[i]!r}", i)
+        raise toks.error(f"expected whole numbers for {what}, got {excerpt(toks.texts[i])}", i)
 
 
 def _parse_weights(toks: _Tokens):
@@ -620,7 +621,7 @@ def _parse_weights(toks: _Tokens):
         if k < 1 or k != int(k):
             hint = f" (is the influence count of vertex {v - 1} right?)" if v else ""
             raise toks.error(f"expected an influence count >= 1 for vertex {v}, got "
-                             f"{texts[i0 + p]!r}{hint}", i0 + p)
+                             f"{excerpt(texts[i0 + p])}{hint}", i0 + p)
         k = int(k)
         if p + 1 + 2 * k > total:
             raise toks.error(f"expected {k} (joint, weight) pairs for vertex {v}, got "
@@ -630,7 +631,7 @@ def _parse_weights(toks: _Tokens):
         p += 1 + 2 * k
     if p != total:
         raise toks.error(f"expected '}}' after the skin weights of {n} vertices, got "
-                         f"{texts[i0 + p]!r} (is the count right?)", i0 + p)
+                         f"{excerpt(texts[i0 + p])} (is the count right?)", i0 + p)
     toks.pos = end + 1
     kmax = int(counts.max()) if n else 1
     used = np.arange(kmax) < counts[:, None]                      # (n, kmax)
@@ -642,7 +643,7 @@ def _parse_weights(toks: _Tokens):
     if bad.size:
         v, k = map(int, bad[0])
         i = i0 + int(at[v, k])
-        raise toks.error(f"expected a whole joint index for vertex {v}, got {texts[i]!r}", i)
+        raise toks.error(f"expected a whole joint index for vertex {v}, got {excerpt(texts[i])}", i)
     where = np.where(used, i0 + at, 0)
     return joint_indices.astype(np.int64), weights.astype(np.float64), where
 
@@ -652,18 +653,18 @@ def _parse_material(toks: _Tokens, name: str) -> dict[str, str]:
     open_at = toks.pos - 1
     props: dict[str, str] = {}
     while True:
-        _end_block(toks, f"material {name!r}", open_at)
+        _end_block(toks, f"material {excerpt(name)}", open_at)
         word = toks.peek()
         if word == "}":
             toks.pos += 1
             return props
         if word == "{":
-            raise toks.error(f"expected a property in material {name!r}, got '{{'")
+            raise toks.error(f"expected a property in material {excerpt(name)}, got '{{'")
         toks.pos += 1
-        value = toks.next(f"a value after '{word}' in material {name!r}")
+        value = toks.next(f"a value after '{word}' in material {excerpt(name)}")
         if value in ("{", "}"):
-            raise toks.error(f"expected a value after '{word}' in material {name!r}, got "
-                             f"{value!r}", toks.pos - 1)
+            raise toks.error(f"expected a value after '{word}' in material {excerpt(name)}, got "
+                             f"{excerpt(value)}", toks.pos - 1)
         props[word] = value
 
 
@@ -752,7 +753,7 @@ def parse_morph(text: str, path: PathArg | None = None) -> MorphData:
                                  where[int(neg[0])])
             found[word] = (idx, rows[:, 1:].copy(), where)
         elif word in ("{", "}"):
-            raise toks.error(f"expected 'positions' or 'normals', got {word!r}")
+            raise toks.error(f"expected 'positions' or 'normals', got {excerpt(word)}")
         else:
             toks.skip_unknown("the .morph file")
     if not found:
@@ -916,7 +917,7 @@ def _parse_channel(toks: _Tokens, number: int) -> AnimChannel:
         try:
             index = int(t)
         except ValueError:
-            raise toks.error(f"expected '{{' or a channel number after 'channel', got {t!r}",
+            raise toks.error(f"expected '{{' or a channel number after 'channel', got {excerpt(t)}",
                              i) from None
     toks.expect("{", "'channel'")
     open_at = toks.pos - 1
@@ -937,7 +938,7 @@ def _parse_channel(toks: _Tokens, number: int) -> AnimChannel:
                 w = toks.next(f"an extrapolation ({side}) after 'extrapolate'")
                 if w.lower() not in EXTRAPOLATIONS:
                     raise toks.error(f"expected an extrapolation ({', '.join(EXTRAPOLATIONS)}) "
-                                     f"for {side} in {what}, got {w!r}", i)
+                                     f"for {side} in {what}, got {excerpt(w)}", i)
                 pair.append(w.lower())
             extrap = (pair[0], pair[1])
         elif word == "keys":
@@ -959,9 +960,9 @@ def _tangent(toks: _Tokens, what: str) -> str | float:
         v = float(t)
     except ValueError:
         raise toks.error(f"expected a tangent ({', '.join(TANGENT_WORDS)} or a number) in "
-                         f"{what}, got {t!r}", i) from None
+                         f"{what}, got {excerpt(t)}", i) from None
     if not math.isfinite(v):
-        raise toks.error(f"expected a finite tangent in {what}, got {t!r}", i)
+        raise toks.error(f"expected a finite tangent in {what}, got {excerpt(t)}", i)
     return v
 
 

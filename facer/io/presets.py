@@ -43,6 +43,7 @@ from pathlib import Path
 import tomli_w
 
 from facer.emotion import POINT_TOLERANCE, Preset
+from facer.errors import excerpt
 from facer.errors import FormatError, UnknownNameError
 from facer.facs import (
     AU_CATALOGUE,
@@ -163,7 +164,7 @@ class _Checker:
             return self.code(value, keypath, letters)
         if not isinstance(value, dict):
             self.error(f"{label}: expected a FACS code string like \"6C+12D\" or a table "
-                       f"{{AU6 = 0.55}}, got {value!r}", keypath, value=True)
+                       f"{{AU6 = 0.55}}, got {excerpt(value)}", keypath, value=True)
             return None
         out: dict[str, float] = {}
         ok = True
@@ -183,7 +184,7 @@ class _Checker:
                 continue
             if isinstance(v, str):
                 if v.upper() not in LetterTable.LETTERS or len(v) != 1:
-                    self.error(f"{label}.{key}: unknown intensity letter {v!r}; letters: "
+                    self.error(f"{label}.{key}: unknown intensity letter {excerpt(v)}; letters: "
                                f"{letters.describe()}", kp, value=True)
                     ok = False
                     continue
@@ -192,7 +193,7 @@ class _Checker:
                 out[key] = float(v)
             else:
                 self.error(f"{label}.{key}: expected an intensity 0..1 or a letter A-E, got "
-                           f"{v!r}", kp, value=True)
+                           f"{excerpt(v)}", kp, value=True)
                 ok = False
         for number in {split_key(k)[0] for k in out}:
             forms = [k for k in out if split_key(k)[0] == number]
@@ -219,7 +220,7 @@ def _check(data: dict, pos: TomlPositions) -> tuple[Preset | None, list[FormatEr
     c = _Checker(pos)
     for key in data:
         if key not in FIELDS:
-            c.error(f"unknown key {key!r}; known: {', '.join(FIELDS)}", (key,))
+            c.error(f"unknown key {excerpt(key)}; known: {', '.join(FIELDS)}", (key,))
     missing = [k for k in ("name", "at", "aus") if k not in data]
     if missing:
         c.errors.append(FormatError(f"missing required key(s) {', '.join(missing)} "
@@ -227,13 +228,13 @@ def _check(data: dict, pos: TomlPositions) -> tuple[Preset | None, list[FormatEr
     name = data.get("name")
     if "name" in data and not (isinstance(name, str) and NAME_RE.fullmatch(name)):
         c.error(f"name: expected letters, digits, '_' or '-' (starting with a letter or digit), "
-                f"got {name!r}", ("name",), value=True)
+                f"got {excerpt(name)}", ("name",), value=True)
         name = None
     at = data.get("at")
     point = None
     if "at" in data:
         if not (isinstance(at, list) and len(at) == 2 and all(_number(v) for v in at)):
-            c.error(f"at: expected [valence, arousal], two numbers, got {at!r}", ("at",),
+            c.error(f"at: expected [valence, arousal], two numbers, got {excerpt(at)}", ("at",),
                     value=True)
         else:
             bad = False
@@ -247,7 +248,7 @@ def _check(data: dict, pos: TomlPositions) -> tuple[Preset | None, list[FormatEr
     if "letters" in data:
         table = data["letters"]
         if not isinstance(table, dict):
-            c.error(f"letters: expected a table like {{C = 0.6}}, got {table!r}", ("letters",),
+            c.error(f"letters: expected a table like {{C = 0.6}}, got {excerpt(table)}", ("letters",),
                     value=True)
         else:
             for letter, value in table.items():
@@ -261,12 +262,12 @@ def _check(data: dict, pos: TomlPositions) -> tuple[Preset | None, list[FormatEr
     if "variants" in data:
         table = data["variants"]
         if not isinstance(table, dict):
-            c.error(f"variants: expected a table [variants] of name = FACS code, got {table!r}",
+            c.error(f"variants: expected a table [variants] of name = FACS code, got {excerpt(table)}",
                     ("variants",), value=True)
         else:
             for vname, value in table.items():
                 if not NAME_RE.fullmatch(vname):
-                    c.error(f"variants: name {vname!r}: expected letters, digits, '_' or '-'",
+                    c.error(f"variants: name {excerpt(vname)}: expected letters, digits, '_' or '-'",
                             ("variants", vname))
                     continue
                 got = c.aus(value, ("variants", vname), letters)
@@ -274,7 +275,7 @@ def _check(data: dict, pos: TomlPositions) -> tuple[Preset | None, list[FormatEr
                     variants[vname] = got
     for field in ("source", "description"):
         if field in data and not isinstance(data[field], str):
-            c.error(f"{field}: expected a string, got {data[field]!r}", (field,), value=True)
+            c.error(f"{field}: expected a string, got {excerpt(data[field])}", (field,), value=True)
     if c.errors or name is None or point is None or aus is None:
         return None, c.errors
     preset = Preset(name, point, aus, source=data.get("source", ""), variants=variants,
@@ -316,13 +317,13 @@ def check_against(preset: Preset, others: Iterable[Preset]) -> list[FormatError]
         if other.name == preset.name:
             line, col = _line_of(preset, "name")
             errors.append(FormatError(
-                f"duplicate preset name {preset.name!r}: also defined in {_where(other, 'name')}",
+                f"duplicate preset name {excerpt(preset.name)}: also defined in {_where(other, 'name')}",
                 preset.path, line, col))
         elif math.dist(other.at, preset.at) < POINT_TOLERANCE:
             line, col = _line_of(preset, "at")
             errors.append(FormatError(
-                f"presets {preset.name!r} and {other.name!r} are at one point {preset.at} "
-                f"({other.name!r} in {_where(other, 'at')}); move one of them",
+                f"presets {excerpt(preset.name)} and {excerpt(other.name)} are at one point {preset.at} "
+                f"({excerpt(other.name)} in {_where(other, 'at')}); move one of them",
                 preset.path, line, col))
     return errors
 
@@ -408,7 +409,7 @@ def dumps(preset: Preset, letters: LetterTable | Mapping[str, float] | None = No
     if preset.description:
         lines.append(f"description = {value(preset.description)}")
     if not table.is_default:
-        lines.append("letters = { " + ", ".join(f"{k} = {v!r}" for k, v in table.items()) + " }")
+        lines.append("letters = { " + ", ".join(f"{k} = {excerpt(v)}" for k, v in table.items()) + " }")
     if preset.variants:
         lines += ["", "[variants]"]
         # variant names are bare keys (NAME_RE); anything else fails the check before saving
@@ -452,11 +453,11 @@ def save_preset(preset: Preset, folder: str | os.PathLike[str] | None = None, *,
     clash = []
     for other in others:
         if other.name == checked.name:
-            clash.append(FormatError(f"duplicate preset name {checked.name!r}: already defined "
+            clash.append(FormatError(f"duplicate preset name {excerpt(checked.name)}: already defined "
                                      f"in {_where(other, 'name')}", target))
         elif math.dist(other.at, checked.at) < POINT_TOLERANCE:
-            clash.append(FormatError(f"presets {checked.name!r} and {other.name!r} would be at "
-                                     f"one point {checked.at} ({other.name!r} in "
+            clash.append(FormatError(f"presets {excerpt(checked.name)} and {excerpt(other.name)} would be at "
+                                     f"one point {checked.at} ({excerpt(other.name)} in "
                                      f"{_where(other, 'at')}); choose another --at", target))
     if clash:
         raise PresetError(clash)

@@ -244,8 +244,7 @@ def read_preset(path: Path) -> None:
 def read_au_map(path: Path) -> None:
     from facer.facs import AUMap
 
-    m = AUMap.from_toml(path)
-    m.validate(_character().dofs) if hasattr(m, "validate") else None
+    AUMap.from_toml(path)
 
 
 def read_arkit_table(path: Path) -> None:
@@ -565,11 +564,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--timeout", type=float, default=TIMEOUT)
     ap.add_argument("--show", type=int, default=8, help="escapes shown per reader (distinct)")
+    ap.add_argument("--repro", type=int, help="run mutant REPRO of one reader in-process")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--work", help=argparse.SUPPRESS)
     args, rest = ap.parse_known_args(argv)
     if args.child:
         child(args.child, args.readers + rest, args.seed, args.work)
+        return 0
+    if args.repro is not None:                      # run one mutant here, with its traceback
+        with tempfile.TemporaryDirectory(prefix="fuzz-repro-") as folder:
+            seeds = write_seeds(Path(folder))[args.readers[0]]
+            src = seeds[args.repro % len(seeds)]
+            target = Path(folder) / "mutant" / src.name
+            target.parent.mkdir()
+            target.write_bytes(mutant_text(args.readers[0], seeds, args.repro, args.seed))
+            print(target.read_bytes()[:2000], file=sys.stderr)
+            READERS[args.readers[0]](target)
         return 0
     unknown = [r for r in args.readers if r not in READERS]
     if unknown:
