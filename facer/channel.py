@@ -71,6 +71,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from facer.errors import FacerError, NonFiniteError, ShapeError, UnknownNameError
+from facer.numbers import MAX_MAGNITUDE
+
+#: Key times and values are at most MAX_MAGNITUDE (1e15) in magnitude, resolved slopes at
+#: most MAX_SLOPE (value per second): every span, extrapolation and sum stays finite.
+MAX_SLOPE = 1e30
 
 __all__ = [
     "TANGENT_RULES",
@@ -155,9 +160,9 @@ class Key:
             x = getattr(self, field)
             if not _is_number(x):
                 raise ChannelKeyError(f"key {field}: expected a number, got {x!r}", None, field)
-            if not math.isfinite(float(x)):
-                raise ChannelKeyError(f"key {field}: expected a finite number, got {x}",
-                                      None, field)
+            if not (math.isfinite(float(x)) and abs(float(x)) <= MAX_MAGNITUDE):
+                raise ChannelKeyError(f"key {field}: expected a finite number of magnitude at "
+                                      f"most {MAX_MAGNITUDE:g}, got {x}", None, field)
             object.__setattr__(self, field, float(x))
         object.__setattr__(self, "tangent_in", _check_tangent(self.tangent_in, "tangent_in"))
         object.__setattr__(self, "tangent_out", _check_tangent(self.tangent_out, "tangent_out"))
@@ -282,11 +287,11 @@ class Channel:
                extrapolate, default: float, name: str | None) -> None:
         k = len(times)
         for field, arr in (("time", times), ("value", values)):
-            bad = np.flatnonzero(~np.isfinite(arr))
+            bad = np.flatnonzero(~(np.abs(arr) <= MAX_MAGNITUDE))     # NaN fails too
             if bad.size:
                 i = int(bad[0])
-                raise ChannelKeyError(f"key {i}: expected a finite {field}, got {arr[i]}",
-                                      i, field)
+                raise ChannelKeyError(f"key {i}: expected a finite {field} of magnitude at most "
+                                      f"{MAX_MAGNITUDE:g}, got {arr[i]}", i, field)
         if k > 1:
             dt = np.diff(times)
             bad = np.flatnonzero(dt <= 0.0)
@@ -310,6 +315,13 @@ class Channel:
         self._codes_out, self._num_out = _encode_tangents(tangent_out, k, "tangent_out")
         self.slopes_in, self.slopes_out = _resolve_slopes(
             times, values, self._codes_in, self._num_in, self._codes_out, self._num_out)
+        for field, arr in (("tangent_in", self.slopes_in), ("tangent_out", self.slopes_out)):
+            bad = np.flatnonzero(~(np.abs(arr) <= MAX_SLOPE))
+            if bad.size:
+                i = int(bad[0])
+                raise ChannelKeyError(f"key {i}: expected a slope of magnitude at most "
+                                      f"{MAX_SLOPE:g}, got {arr[i]:g} (keys too close in time "
+                                      "for the change of value, or a steep tangent)", i, field)
         self.stepped = (self._codes_out[:-1] == _STEP) | (self._codes_in[1:] == _STEP)
         if k > 1:
             h = np.diff(times)

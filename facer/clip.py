@@ -63,15 +63,20 @@ import numpy as np
 
 from facer.channel import Channel, ChannelSet
 from facer.dof import Pose
-from facer.errors import excerpt
 from facer.errors import DuplicateNameError, FacerError, NonFiniteError, ShapeError, \
-    UnknownNameError
+    UnknownNameError, excerpt
+from facer.numbers import MAX_MAGNITUDE
 
 if TYPE_CHECKING:  # pragma: no cover
     from facer.character import Character
 
 __all__ = ["Clip", "ClipChannel", "BoundClip", "ClipError", "ClipWarning", "target_kind", "KINDS",
            "EMOTION_COORDINATES"]
+
+#: A clip plays at most MAX_FPS frames per second and holds at most MAX_FRAMES frames (its
+#: range times its fps); times are at most MAX_MAGNITUDE seconds from zero.
+MAX_FPS = 10_000
+MAX_FRAMES = 2**31
 
 KINDS = ("emotion", "preset", "au", "dof")
 EMOTION_COORDINATES = ("valence", "arousal")
@@ -172,8 +177,9 @@ class Clip:
             if not isinstance(c, ClipChannel):
                 raise TypeError(f"Clip: expected ClipChannel items, got {type(c).__name__}")
         if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (
-                math.isfinite(fps) and fps > 0):
-            raise ClipError(f"clip fps: expected a positive number, got {excerpt(fps)}")
+                0 < fps <= MAX_FPS):
+            raise ClipError(f"clip fps: expected a positive number of at most {MAX_FPS}, got "
+                            f"{excerpt(fps)}")
         self.fps = float(fps)
         self.loop = bool(loop)
         self.name = name
@@ -189,11 +195,16 @@ class Clip:
                     f"{first.where or 'earlier'}); give each target one channel")
             seen[key] = c
         coords = [c for c in self.channels if c.kind == "emotion"]
+        keyed = [c for c in coords if len(c.channel)]
         if len(coords) == 1:
             other = "arousal" if coords[0].name == "valence" else "valence"
             raise ClipError(f"channel {coords[0].target!r}: an emotion trajectory needs both "
                             f"valence and arousal channels; '{other}' is missing",
                             coords[0].where)
+        if len(keyed) == 1:
+            empty = next(c for c in coords if not len(c.channel))
+            raise ClipError(f"channel {empty.target!r}: an emotion trajectory needs keys in "
+                            f"both valence and arousal; this one has none", empty.where)
         if range is None:
             spans = [c.channel.span for c in self.channels if len(c.channel)]
             range = (min(s[0] for s in spans), max(s[1] for s in spans)) if spans else (0, 0)
@@ -201,8 +212,12 @@ class Clip:
             t0, t1 = (float(x) for x in range)
         except (TypeError, ValueError):
             raise ClipError(f"clip range: expected (t0, t1), got {excerpt(range)}") from None
-        if not (math.isfinite(t0) and math.isfinite(t1)) or t1 < t0:
-            raise ClipError(f"clip range: expected finite t0 <= t1, got ({t0:g}, {t1:g})")
+        if not (abs(t0) <= MAX_MAGNITUDE and abs(t1) <= MAX_MAGNITUDE) or t1 < t0:
+            raise ClipError(f"clip range: expected t0 <= t1 of magnitude at most "
+                            f"{MAX_MAGNITUDE:g}, got ({t0:g}, {t1:g})")
+        if (t1 - t0) * self.fps > MAX_FRAMES:
+            raise ClipError(f"clip range: expected at most {MAX_FRAMES} frames, got "
+                            f"{(t1 - t0) * self.fps:.3g} ({t1 - t0:g} s at {self.fps:g} fps)")
         self.range = (t0, t1)
         self._bound: dict[tuple[int, str], tuple[weakref.ref, BoundClip]] = {}
 

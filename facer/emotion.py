@@ -65,8 +65,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from facer.errors import excerpt
-from facer.errors import FacerError, NonFiniteError, UnknownNameError, shape_error
+from facer.errors import FacerError, NonFiniteError, UnknownNameError, excerpt, shape_error
 from facer.facs import format_code, split_key
 
 if TYPE_CHECKING:  # pragma: no cover

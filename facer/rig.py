@@ -70,7 +70,6 @@ from typing import Any
 import numpy as np
 
 from facer.dof import DOF, DOF_KINDS, DOFSet, Pose
-from facer.errors import excerpt
 from facer.errors import (
     CycleError,
     DuplicateNameError,
@@ -79,6 +78,7 @@ from facer.errors import (
     NonFiniteError,
     UnknownNameError,
     shape_error,
+    excerpt,
 )
 from facer.expr import CompiledExpression, Expression, Statement, parse_many
 from facer.tomlpos import TomlPositions, read_toml

@@ -37,8 +37,7 @@ from typing import TYPE_CHECKING
 
 from facer.channel import Channel, ChannelKeyError
 from facer.clip import Clip, ClipChannel
-from facer.errors import excerpt
-from facer.errors import FormatError
+from facer.errors import FormatError, excerpt
 from facer.io.cse169 import AnimData, CSE169Warning, joint_dof_names, parse_anim, read_skel
 from facer.io.text import read_text
 from facer.skeleton import AXES

@@ -23,13 +23,14 @@ playback approximations for AUs no ARKit shape expresses.
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from pathlib import Path
 
-from facer.errors import excerpt
-from facer.errors import FormatError, UnknownNameError
+from facer.errors import FormatError, UnknownNameError, excerpt
+from facer.numbers import to_float
 from facer.tomlpos import read_toml
 
 __all__ = [
@@ -130,7 +131,10 @@ def presets_dir() -> Path:
 
 
 @lru_cache(maxsize=8)
-def _load_table(path: str) -> tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]]:
+def _load_table(path: str, size: int, mtime_ns: int
+                ) -> tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]]:
+    """The parsed table; cached by path, size and modification time (an edited file is
+    read again)."""
     data, pos = read_toml(path, "ARKit table")
 
     def gains_of(keypath: tuple[str, ...], entries: object) -> dict[str, float]:
@@ -143,7 +147,7 @@ def _load_table(path: str) -> tuple[dict[str, dict[str, float]], dict[str, dict[
             if isinstance(gain, bool) or not isinstance(gain, (int, float)):
                 raise pos.error(f"[{table}] {au}: expected a number (gain), got {excerpt(gain)}",
                                 (*keypath, au), value=True)
-            gains[au] = float(gain)
+            gains[au] = to_float(gain, f"[{table}] {au}: gain", pos.at((*keypath, au), True))
         return gains
 
     table, approx = {}, {}
@@ -169,10 +173,16 @@ def load_arkit_table(path: str | Path | None = None, approximations: bool = Fals
     By default the AUs each shape expresses directly (what captured shape weights measure);
     ``approximations=True`` adds each shape's ``approximates = {...}`` entries, the AUs no
     shape expresses that playback approximates (AU11, AU23, AU25, AU27, AU41, AU43). The result
-    is a fresh copy; the file is parsed once per process.
+    is a fresh copy; the file is parsed once per process while its size and modification
+    time stay the same.
     """
     path = presets_dir() / "au" / "arkit52.toml" if path is None else Path(path)
-    table, approx = _load_table(str(path))
+    try:
+        st = os.stat(path)
+        stamp = (st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = (-1, -1)                 # read_toml reports it
+    table, approx = _load_table(str(path), *stamp)
     out = {k: dict(v) for k, v in table.items()}
     if approximations:
         for shape, gains in approx.items():

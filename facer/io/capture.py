@@ -67,8 +67,7 @@ import numpy as np
 
 from facer.channel import Channel
 from facer.clip import Clip, ClipChannel
-from facer.errors import excerpt
-from facer.errors import FormatError
+from facer.errors import FormatError, excerpt
 from facer.io.text import read_text
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -56,9 +56,9 @@ from typing import TYPE_CHECKING, Any
 
 from facer.channel import EXTRAPOLATION_MODES, TANGENT_RULES, Channel, ChannelKeyError, Key
 from facer.clip import Clip, ClipChannel, ClipError, target_kind
-from facer.errors import excerpt
-from facer.errors import FacerError, FormatError, UnknownNameError
+from facer.errors import FacerError, FormatError, UnknownNameError, excerpt
 from facer.io.atomic import atomic_path
+from facer.numbers import to_float
 from facer.tomlpos import TomlPositions, loads, read_toml
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -164,14 +164,17 @@ def _clip(data: dict[str, Any], pos: TomlPositions, character: Character | None)
     if not isinstance(name, str):
         raise pos.error(f"name: expected a string, got {excerpt(name)}", ("name",), value=True)
     fps = data.get("fps", 30.0)
+    if _is_number(fps):
+        fps = to_float(fps, "fps", pos.at(("fps",), value=True))
     if not _is_number(fps) or not (math.isfinite(fps) and fps > 0):
         raise pos.error(f"fps: expected a positive number, got {excerpt(fps)}", ("fps",), value=True)
     trange = data.get("range")
     if trange is not None:
-        if (not isinstance(trange, list) or len(trange) != 2
-                or not all(_is_number(x) and math.isfinite(x) for x in trange)):
+        if not isinstance(trange, list) or len(trange) != 2 or not all(map(_is_number, trange)):
             raise pos.error(f"range: expected [t0, t1] (two numbers), got {excerpt(trange)}",
                             ("range",), value=True)
+        trange = [to_float(x, f"range[{k}]", pos.at(("range", k), value=True))
+                  for k, x in enumerate(trange)]
         if trange[1] < trange[0]:
             raise pos.error(f"range: expected t0 <= t1, got [{trange[0]}, {trange[1]}]",
                             ("range",), value=True)
@@ -212,6 +215,10 @@ def _clip(data: dict[str, Any], pos: TomlPositions, character: Character | None)
         if character is not None:
             clip.bind(character)
     except ClipError as err:
+        if err.where is None:    # about the clip as a whole (its fps, range, frame count)
+            key = next((k for k in ("range", "fps", "channel") if k in data), None)
+            line, col = pos.find((key,), value=True) if key else (1, 1)
+            raise FormatError(err.message, path, line, col) from None
         raise _located(err) from None
     return clip
 
@@ -233,8 +240,8 @@ def _tangent_word(value: Any, pos: TomlPositions, keypath: tuple) -> str | float
             return word
         raise UnknownNameError("tangent rule", [value], [*TANGENT_RULES, "a number"],
                                pos.label(keypath, value=True))
-    if _is_number(value) and math.isfinite(value):
-        return float(value)
+    if _is_number(value):
+        return to_float(value, "tangent", pos.at(keypath, value=True))
     raise pos.error(f"expected a tangent ({', '.join(TANGENT_RULES)} or a number), got "
                     f"{excerpt(value)}", keypath, value=True)
 
@@ -283,6 +290,7 @@ def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tange
         t, v = item[0], item[1]
         if not _is_number(t):
             raise pos.error(f"key {k}: expected a number (time), got {excerpt(t)}", (*kp, 0), value=True)
+        t = to_float(t, f"key {k}: time", pos.at((*kp, 0), value=True))
         if isinstance(v, str):
             if kind != "au":
                 raise pos.error(f"key {k}: intensity letters are for AU channels; channel "
@@ -294,6 +302,8 @@ def _channel(table: Mapping[str, Any], i: int, pos: TomlPositions, default_tange
             v = letters[letter]
         elif not _is_number(v):
             raise pos.error(f"key {k}: expected a number (value), got {excerpt(v)}", (*kp, 1), value=True)
+        else:
+            v = to_float(v, f"key {k}: value", pos.at((*kp, 1), value=True))
         tin = _tangent_word(item[2], pos, (*kp, 2)) if len(item) > 2 else tangent
         tout = _tangent_word(item[3], pos, (*kp, 3)) if len(item) > 3 else tin
         try:

@@ -54,8 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from facer.errors import excerpt
-from facer.errors import FormatError
+from facer.errors import FormatError, excerpt
 from facer.io.text import read_text
 
 __all__ = [

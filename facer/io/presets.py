@@ -43,8 +43,7 @@ from pathlib import Path
 import tomli_w
 
 from facer.emotion import POINT_TOLERANCE, Preset
-from facer.errors import excerpt
-from facer.errors import FormatError, UnknownNameError
+from facer.errors import FormatError, UnknownNameError, excerpt
 from facer.facs import (
     AU_CATALOGUE,
     CodeError,
@@ -54,6 +53,7 @@ from facer.facs import (
     split_key,
 )
 from facer.io.atomic import atomic_write_text
+from facer.numbers import to_float
 from facer.tomlpos import TomlPositions, loads, read_toml
 
 __all__ = [
@@ -138,6 +138,15 @@ def _number(v: object) -> bool:
     return not isinstance(v, bool) and isinstance(v, (int, float))
 
 
+def _float(v: object) -> float:
+    """A TOML number as a float by :mod:`facer.numbers` (NaN when it refuses it: out of
+    range, not finite, an integer too large for a float), so range checks refuse it."""
+    try:
+        return to_float(v, "")
+    except FormatError:
+        return math.nan
+
+
 class _Checker:
     """Collects located problems while reading one preset text."""
 
@@ -189,8 +198,8 @@ class _Checker:
                     ok = False
                     continue
                 out[key] = letters[v]
-            elif _number(v) and 0.0 <= float(v) <= 1.0:
-                out[key] = float(v)
+            elif _number(v) and 0.0 <= _float(v) <= 1.0:
+                out[key] = _float(v)
             else:
                 self.error(f"{label}.{key}: expected an intensity 0..1 or a letter A-E, got "
                            f"{excerpt(v)}", kp, value=True)
@@ -239,7 +248,7 @@ def _check(data: dict, pos: TomlPositions) -> tuple[Preset | None, list[FormatEr
         else:
             bad = False
             for i, (axis, v) in enumerate(zip(("valence", "arousal"), at)):
-                if not (math.isfinite(v) and -1.0 <= v <= 1.0):
+                if not -1.0 <= _float(v) <= 1.0:
                     c.error(f"at: coordinate outside the plane: {axis} {v} is not in [-1, 1]",
                             ("at", i), value=True)
                     bad = True
