@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from facer.channel import Channel, ChannelKeyError
-from facer.clip import Clip, ClipChannel
+from facer.clip import Clip, ClipChannel, ClipError
 from facer.errors import FormatError, excerpt
 from facer.io.cse169 import AnimData, CSE169Warning, joint_dof_names, parse_anim, read_skel
 from facer.io.text import read_text
@@ -146,5 +146,10 @@ def anim_to_clip(data: AnimData, character: Character | None = None,
                       f"no DOFs {root}.tx/ty/tz to drive; it is left out", CSE169Warning,
                       stacklevel=3)
     label = name if name is not None else (Path(data.path).stem if data.path else "anim")
-    return Clip(clip_channels, fps=fps, range=data.range, loop=False, name=label,
-                source=data.path)
+    try:
+        return Clip(clip_channels, fps=fps, range=data.range, loop=False, name=label,
+                    source=data.path)
+    except ClipError as err:            # the clip as a whole: its range, fps, frame count
+        if err.where is not None:
+            raise
+        raise FormatError(err.message, data.path, data.line) from None

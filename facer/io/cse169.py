@@ -56,6 +56,7 @@ import numpy as np
 
 from facer.errors import FormatError, excerpt
 from facer.io.text import read_text
+from facer.numbers import MAX_MAGNITUDE, is_float_text
 
 __all__ = [
     "Token",
@@ -103,6 +104,12 @@ class Token(NamedTuple):
 
 
 _TOKEN_RE = re.compile(r"[{}]|[^\s{}]+")
+
+#: Limits of every reader here (stated in docs/reliability.md): numbers are at most
+#: MAX_MAGNITUDE in magnitude, joints nest at most MAX_JOINT_DEPTH deep, a vertex has at most
+#: MAX_INFLUENCES skin weights, and a declared count never exceeds what the file can hold.
+MAX_JOINT_DEPTH = 256
+MAX_INFLUENCES = 256
 _BREAK_RE = re.compile(r"\r*\n|\r")
 
 
@@ -157,7 +164,7 @@ class _Tokens:
 
     def got(self, i: int | None = None) -> str:
         i = self.pos if i is None else i
-        return repr(self.texts[i]) if i < len(self.texts) else "the end of the file (truncated?)"
+        return excerpt(self.texts[i]) if i < len(self.texts) else "the end of the file (truncated?)"
 
     def next(self, what: str) -> str:
         if self.pos >= len(self.texts):
@@ -173,24 +180,34 @@ class _Tokens:
     def number(self, after: str) -> float:
         i = self.pos
         t = self.next(f"a number after {after}")
-        try:
-            value = float(t)
-        except ValueError:
-            raise self.error(f"expected a number after {after}, got {excerpt(t)}", i) from None
-        if not math.isfinite(value):
-            raise self.error(f"expected a finite number after {after}, got {excerpt(t)}", i)
+        if not is_float_text(t):
+            word = t.lower().lstrip("+-")
+            if word in ("nan", "inf", "infinity"):
+                raise self.error(f"expected a finite number after {after}, got {excerpt(t)}", i)
+            raise self.error(f"expected a number after {after}, got {excerpt(t)}", i)
+        value = float(t)
+        if not abs(value) <= MAX_MAGNITUDE:
+            raise self.error(f"expected a finite number of magnitude at most {MAX_MAGNITUDE:g} "
+                             f"after {after}, got {excerpt(t)}", i)
         return value
 
     def count(self, after: str) -> int:
+        """A count, checked against the tokens left in the file before anything is allocated
+        for it (every counted item takes at least one token), so memory stays proportional
+        to the file's size whatever count it declares."""
         i = self.pos
         t = self.next(f"a count after {after}")
-        try:
-            n = int(t)
-        except ValueError:
-            raise self.error(f"expected a count (a whole number >= 0) after {after}, got {excerpt(t)}",
-                             i) from None
-        if n < 0:
-            raise self.error(f"expected a count >= 0 after {after}, got {n}", i)
+        if not t.isascii() or not t.isdigit() or len(t) > 18:
+            if t.isascii() and t.startswith("-") and t[1:].isdigit():
+                raise self.error(f"expected a count >= 0 after {after}, got {excerpt(t)}", i)
+            raise self.error(f"expected a count (a whole number >= 0) after {after}, got "
+                             f"{excerpt(t)}", i)
+        n = int(t)
+        left = len(self.texts) - self.pos
+        if n > left:
+            raise self.error(f"expected a count the file can hold after {after}, got {n} "
+                             f"with {left} tokens left in the file (is the count right? "
+                             "truncated?)", i)
         return n
 
     def numbers(self, n: int, after: str) -> np.ndarray:
@@ -211,22 +228,21 @@ class _Tokens:
             self.pos = len(self.texts)
             raise self.error(f"expected {n} numbers in {after}, got {len(chunk)} before the end "
                              "of the file (truncated?)")
-        bad = np.flatnonzero(~np.isfinite(values))
+        bad = np.flatnonzero(~(np.abs(values) <= MAX_MAGNITUDE))      # NaN and inf fail too
         if bad.size:
             k = int(bad[0])
-            raise self.error(f"expected a finite number in {after}, got {excerpt(chunk[k])}", i0 + k)
+            raise self.error(f"expected a finite number of magnitude at most "
+                             f"{MAX_MAGNITUDE:g} in {after}, got {excerpt(chunk[k])}", i0 + k)
+        odd = [k for k, t in enumerate(chunk) if not t.isascii() or "_" in t]
+        if odd:   # Python's float() takes Unicode digits and underscores; the format does not
+            raise self.error(f"expected a number in {after} (value {odd[0] + 1} of {n}), got "
+                             f"{excerpt(chunk[odd[0]])}", i0 + odd[0])
         self.pos += n
         return values
 
     def is_number(self, k: int = 0) -> bool:
         t = self.peek(k)
-        if t is None:
-            return False
-        try:
-            float(t)
-        except ValueError:
-            return False
-        return True
+        return t is not None and is_float_text(t)
 
     def skip_block(self) -> None:
         """Skip a balanced ``{ ... }`` starting at the current token."""
@@ -325,12 +341,15 @@ def parse_skel(text: str, path: PathArg | None = None) -> list[SkelJoint]:
         else:
             toks.skip_unknown("the top level")
     if not joints:
-        raise FormatError("expected a 'balljoint', got none (empty skeleton file)", toks.path)
+        raise toks.error("expected a 'balljoint', got none (empty skeleton file)",
+                         len(toks.texts))
     return joints
 
 
-def _parse_joint(toks: _Tokens, joints: list[SkelJoint], parent: int) -> None:
+def _parse_joint(toks: _Tokens, joints: list[SkelJoint], parent: int, depth: int = 1) -> None:
     start = toks.pos
+    if depth > MAX_JOINT_DEPTH:
+        raise toks.error(f"expected joints nested at most {MAX_JOINT_DEPTH} deep, got deeper")
     toks.pos += 1  # 'balljoint'
     name = ""
     if toks.peek() != "{":
@@ -373,7 +392,7 @@ def _parse_joint(toks: _Tokens, joints: list[SkelJoint], parent: int) -> None:
                                  f"{lo:g} {hi:g}", limit_at[axis])
             limits[axis] = (lo, hi)
         elif word == "balljoint":
-            _parse_joint(toks, joints, index)
+            _parse_joint(toks, joints, index, depth + 1)
         elif word == "{":
             raise toks.error(f"expected a keyword in joint {excerpt(name)}, got '{{'")
         else:
@@ -508,7 +527,7 @@ def parse_skin(text: str, path: PathArg | None = None) -> SkinData:
         block_at[word] = i
 
     if "positions" not in blocks:
-        raise FormatError("expected a 'positions' block, got none", toks.path)
+        raise toks.error("expected a 'positions' block, got none", len(toks.texts))
     positions = blocks["positions"]
     n = len(positions)
 
@@ -524,7 +543,7 @@ def parse_skin(text: str, path: PathArg | None = None) -> SkinData:
     if texcoords is not None:
         check_count("texcoords", len(texcoords), n)
     if "triangles" not in blocks:
-        raise FormatError("expected a 'triangles' block, got none", toks.path)
+        raise toks.error("expected a 'triangles' block, got none", len(toks.texts))
     triangles, t0 = blocks["triangles"]
     bad = np.flatnonzero((triangles.ravel() < 0) | (triangles.ravel() >= n))
     if bad.size:
@@ -556,8 +575,8 @@ def parse_skin(text: str, path: PathArg | None = None) -> SkinData:
         joint_indices = np.zeros((n, 1), dtype=np.int64)
         weights = np.ones((n, 1))
         if len(bind_world):
-            raise FormatError("expected a 'skinweights' block with the 'bindings', got none",
-                              toks.path)
+            raise toks.error("expected a 'skinweights' block with the 'bindings', got none",
+                             len(toks.texts))
     return SkinData(positions, normals, texcoords, joint_indices, weights, triangles,
                     materials, inverse_binds, bind_world, toks.path)
 
@@ -622,6 +641,9 @@ def _parse_weights(toks: _Tokens):
             raise toks.error(f"expected an influence count >= 1 for vertex {v}, got "
                              f"{excerpt(texts[i0 + p])}{hint}", i0 + p)
         k = int(k)
+        if k > MAX_INFLUENCES:
+            raise toks.error(f"expected at most {MAX_INFLUENCES} influences for vertex {v}, got "
+                             f"{k}", i0 + p)
         if p + 1 + 2 * k > total:
             raise toks.error(f"expected {k} (joint, weight) pairs for vertex {v}, got "
                              f"{(total - p - 1) / 2:g} before '}}'", end)
@@ -756,7 +778,8 @@ def parse_morph(text: str, path: PathArg | None = None) -> MorphData:
         else:
             toks.skip_unknown("the .morph file")
     if not found:
-        raise FormatError("expected a 'positions' or 'normals' block, got none", toks.path)
+        raise toks.error("expected a 'positions' or 'normals' block, got none",
+                         len(toks.texts))
     empty = (np.zeros(0, np.int64), np.zeros((0, 3)), [])
     pi, pv, pw = found.get("positions", empty)
     ni, nv, nw = found.get("normals", empty)
@@ -847,6 +870,7 @@ class AnimData:
         0..2 are the root translation x, y, z and channel 3 + 3j + a is joint j's rotation about
         axis a (x, y, z), so ``len(channels) == 3 + 3 * joints``
     path : the file read (for messages)
+    line : the line of ``range`` (or of ``animation`` without one), for messages
 
     Keys within a channel have strictly increasing times (checked on read).
     """
@@ -854,6 +878,7 @@ class AnimData:
     range: tuple[float, float]
     channels: tuple[AnimChannel, ...]
     path: str | None = None
+    line: int | None = None
 
 
 def parse_anim(text: str, path: PathArg | None = None) -> AnimData:
@@ -864,11 +889,12 @@ def parse_anim(text: str, path: PathArg | None = None) -> AnimData:
             raise toks.error(f"expected 'animation', got {toks.got()}")
         toks.skip_unknown("the top level")
     if toks.at_end():
-        raise FormatError("expected an 'animation' block, got none", toks.path)
+        raise toks.error("expected an 'animation' block, got none", len(toks.texts))
     toks.pos += 1
     toks.expect("{", "'animation'")
     open_at = toks.pos - 1
     trange = None
+    range_at = open_at - 1              # the "animation" keyword until a range is read
     declared = None
     declared_at = 0
     channels: list[AnimChannel] = []
@@ -879,8 +905,12 @@ def parse_anim(text: str, path: PathArg | None = None) -> AnimData:
             toks.pos += 1
             break
         if word == "range":
+            range_at = toks.pos
             toks.pos += 1
             t0, t1 = toks.numbers(2, "'range'")
+            if t1 < t0:
+                raise toks.error(f"expected t_start <= t_end in 'range', got {t0:g} {t1:g}",
+                                 range_at)
             trange = (float(t0), float(t1))
         elif word == "numchannels":
             declared_at = toks.pos
@@ -903,7 +933,7 @@ def parse_anim(text: str, path: PathArg | None = None) -> AnimData:
     if trange is None:
         times = [k[0] for c in channels for k in c.keys]
         trange = (min(times), max(times)) if times else (0.0, 0.0)
-    return AnimData(trange, tuple(channels), toks.path)
+    return AnimData(trange, tuple(channels), toks.path, toks.where(range_at)[0])
 
 
 def _parse_channel(toks: _Tokens, number: int) -> AnimChannel:

@@ -83,23 +83,17 @@ matrix { 1 0 0 0 1 0 0 0 1 -1 0 0 }
 
 MORPH = "positions 2 {\n 2 1 1 0.5\n 3 0 1 0 }\nnormals 1 { 3 0 1 0 }\n"
 
-ANIM = """animation {
-  range 0 2
-  numchannels 2
-  channel {
-    extrapolate constant cycle_offset
-    keys 3 {
-      0 1 flat smooth
-      0.5 2 -1.5 linear
-      1.5 0 smooth flat
-    }
-  }
-  channel {
-    extrapolate bounce linear
-    keys 1 { 0 3 flat flat }
-  }
-}
-"""
+def _anim() -> str:
+    """An .anim for :data:`SKEL` (3 joints): root translation, then x, y, z per joint."""
+    channels = []
+    for k in range(12):
+        extrap = ("constant cycle_offset", "bounce linear", "cycle cycle")[k % 3]
+        keys = ("0 1 flat smooth\n      0.5 2 -1.5 linear\n      1.5 0 smooth flat"
+                if k % 2 == 0 else f"0 {k * 0.1:.1f} flat flat")
+        n = 3 if k % 2 == 0 else 1
+        channels.append(f"  channel {{\n    extrapolate {extrap}\n    keys {n} {{\n      "
+                        f"{keys}\n    }}\n  }}")
+    return "animation {\n  range 0 2\n  numchannels 12\n" + "\n".join(channels) + "\n}\n"
 
 OBJ = """# a quad
 mtllib none.mtl
@@ -194,7 +188,7 @@ def write_seeds(folder: Path) -> dict[str, list[Path]]:
         "skel": [put("face.skel", SKEL)],
         "skin": [put("face.skin", SKIN)],
         "morph": [put("face.morph", MORPH)],
-        "anim": [put("face.anim", ANIM)],
+        "anim": [put("face.anim", _anim())],
         "openface": [put("of2.csv", OPENFACE2)],
         "pyfeat": [put("fex.csv", PYFEAT)],
         "livelink": [put("take.csv", _livelink())],
@@ -280,10 +274,14 @@ def read_morph(path: Path) -> None:
 
 
 def read_anim(path: Path) -> None:
+    import numpy as np
+
     from facer.io.clips import load_clip
 
-    face = _character()
-    _play(load_clip(path, face), face)
+    clip = load_clip(path)              # with face.skel beside it (the child writes it)
+    t = np.linspace(clip.range[0] - 1.0, clip.range[1] + 1.0, 16)
+    for c in clip.channels:
+        c.channel.evaluate(t)
 
 
 def _capture(path: Path) -> None:
@@ -406,8 +404,12 @@ def mutant_bytes(seed_bytes: bytes, reader: str, index: int, seed: int) -> bytes
 # The child: one reader, many mutants
 # ------------------------------------------------------------------------------------------
 
-def _located(err: BaseException, path: str) -> bool:
+def _located(err: BaseException, path: str, reader: str) -> bool:
+    """A text format's error names ``file:line``; a glTF error (JSON or binary, where lines
+    mean little) names the file and the JSON path or byte offset after it."""
     text = str(err)
+    if reader == "gltf":
+        return text.startswith(path + ":") and len(text) > len(path) + 2
     return re.search(re.escape(path) + r":\d+", text) is not None
 
 
@@ -420,6 +422,8 @@ def child(reader: str, seeds: list[str], seed: int, work: str) -> None:
     from facer.errors import FacerError
 
     fn = READERS[reader]
+    if reader == "anim":
+        (Path(work) / "face.skel").write_text(SKEL)
     blobs = [Path(s).read_bytes() for s in seeds]
     _character()
     out = sys.stdout
@@ -439,7 +443,7 @@ def child(reader: str, seeds: list[str], seed: int, work: str) -> None:
                 fn(target)
         except FacerError as err:
             text = str(err)
-            if not _located(err, str(target)):
+            if not _located(err, str(target), reader):
                 outcome, detail = "escape", f"{type(err).__name__} (no file:line): {text[:300]}"
             elif len(text) > MAX_MESSAGE:
                 outcome, detail = "escape", f"{type(err).__name__} message of {len(text)} chars"
