@@ -65,10 +65,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from facer.channel import Channel
-from facer.clip import Clip, ClipChannel
+from facer.channel import Channel, ChannelKeyError
+from facer.clip import Clip, ClipChannel, ClipError
 from facer.errors import FormatError, excerpt
 from facer.io.text import read_text
+from facer.numbers import MAX_MAGNITUDE, is_float_text
 
 if TYPE_CHECKING:  # pragma: no cover
     from facer.character import Character
@@ -96,8 +97,8 @@ NOMINAL_FULL_SCALE = {51: math.radians(45), 52: math.radians(45), 53: math.radia
 
 _STANDARD_RATES = (24.0, 25.0, 30.0, 50.0, 60.0, 120.0)
 _TIMECODE_RATES = (24, 25, 30, 50, 60)
-_OPENFACE_AU = re.compile(r"AU(\d+)_r")
-_PYFEAT_AU = re.compile(r"AU(\d+)")
+_OPENFACE_AU = re.compile(r"AU([0-9]{1,3})_r")   # ASCII digits; AU numbers < 1000
+_PYFEAT_AU = re.compile(r"AU([0-9]{1,3})")
 
 
 class CaptureWarning(UserWarning):
@@ -133,14 +134,16 @@ class _Table:
             if not text and allow_empty:
                 out[r] = math.nan
                 continue
-            try:
-                out[r] = float(text)
-            except ValueError:
-                raise FormatError(f"expected a number in column {excerpt(self.names[index])} "
-                                  f"({what}), got {excerpt(text)}", self.path, self.lines[r],
-                                  self._col(row, index)) from None
-            if not math.isfinite(out[r]):
-                raise FormatError(f"expected a finite number in column {excerpt(self.names[index])},"
+            if not is_float_text(text):
+                finite = "" if text.lower().lstrip("+-") not in ("nan", "inf", "infinity") \
+                    else "finite "
+                raise FormatError(f"expected a {finite}number in column "
+                                  f"{excerpt(self.names[index])} ({what}), got {excerpt(text)}",
+                                  self.path, self.lines[r], self._col(row, index))
+            out[r] = float(text)
+            if not abs(out[r]) <= MAX_MAGNITUDE:
+                raise FormatError(f"expected a finite number of magnitude at most "
+                                  f"{MAX_MAGNITUDE:g} in column {excerpt(self.names[index])},"
                                   f" got {excerpt(text)}", self.path, self.lines[r],
                                   self._col(row, index))
         return out
@@ -231,10 +234,18 @@ def _clip(table: _Table, times: np.ndarray, good: np.ndarray,
         tan_out = ["step" if g else "linear" for g in gap_after] + ["linear"]
     out = []
     for key, (values, col) in channels.items():
-        ch = Channel.from_arrays(t, values[keep], "linear", tan_out, "constant", name=key)
+        try:
+            ch = Channel.from_arrays(t, values[keep], "linear", tan_out, "constant", name=key)
+        except ChannelKeyError as err:          # a row's time or value out of range
+            k = keep[err.index] if err.index is not None and err.index < len(keep) else keep[0]
+            raise FormatError(f"column {excerpt(table.names[col])}: {err.message}", table.path,
+                              table.lines[k]) from None
         out.append(ClipChannel(key, ch, table.where(col)))
-    return Clip(out, fps=_fps(times), range=(0.0, float(t[-1])), loop=False, name=name,
-                source=table.path)
+    try:
+        return Clip(out, fps=_fps(times), range=(0.0, float(t[-1])), loop=False, name=name,
+                    source=table.path)
+    except ClipError as err:                    # the rate or length of the whole capture
+        raise FormatError(f"capture: {err.message}", table.path, table.lines[-1]) from None
 
 
 # ------------------------------------------------------------------------------------------
@@ -284,7 +295,11 @@ def _clock_seconds(text: str) -> float:
         raise ValueError(text)
     seconds = 0.0
     for p in parts:
+        if not is_float_text(p):
+            raise ValueError(text)
         seconds = 60.0 * seconds + float(p)
+    if not abs(seconds) <= MAX_MAGNITUDE:      # NaN and inf fail too
+        raise ValueError(text)
     return seconds
 
 
@@ -306,11 +321,12 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge") -> Clip:
                 times[r] = _clock_seconds(row[t_col])
             except (ValueError, IndexError):
                 raise FormatError(f"expected a time (seconds or MM:SS.ff) in 'approx_time', "
-                                  f"got {row[t_col] if t_col < len(row) else ''!r}",
+                                  f"got {excerpt(row[t_col] if t_col < len(row) else '')}",
                                   table.path, table.lines[r], table._col(row, t_col)) from None
     elif f_col is not None:
         if not (math.isfinite(fps) and fps > 0):
-            raise ValueError(f"fps: expected a positive number, got {excerpt(fps)}")
+            raise FormatError(f"fps: expected a positive number to time the 'frame' column, "
+                              f"got {excerpt(fps)}", table.path, 1, table.cols[f_col])
         times = table.numbers(f_col, "frame number") / fps
     else:
         raise FormatError("expected a 'frame' or 'approx_time' column in the Py-Feat CSV",
@@ -334,7 +350,8 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge") -> Clip:
 # Live Link Face
 # ------------------------------------------------------------------------------------------
 
-_TIMECODE = re.compile(r"\s*(\d+):(\d+):(\d+)[:;.](\d+(?:\.\d+)?)\s*")
+_TIMECODE = re.compile(r"\s*([0-9]{1,9}):([0-9]{1,2}):([0-9]{1,2})[:;.]"
+                       r"([0-9]{1,9}(?:\.[0-9]{1,9})?)\s*")  # ASCII digits, bounded
 
 
 def timecode_seconds(codes: Sequence[str], rate: float | None = None,
@@ -352,8 +369,11 @@ def timecode_seconds(codes: Sequence[str], rate: float | None = None,
         top = float(parts[:, 3].max()) if len(parts) else 0.0
         rate = next((r for r in _TIMECODE_RATES if r > math.floor(top)), None)
         if rate is None:
-            raise FormatError(f"timecode frames reach {top:g}; give timecode_fps",
-                              where[0] if where else None)
+            path, lines = where if where else (None, [None] * len(codes))
+            i = int(np.argmax(parts[:, 3]))
+            raise FormatError(f"timecode frames reach {top:g}, more than any standard rate "
+                              f"({', '.join(map(str, _TIMECODE_RATES))}); give timecode_fps",
+                              path, lines[i], 1)
     return parts[:, 0] * 3600 + parts[:, 1] * 60 + parts[:, 2] + parts[:, 3] / rate
 
 
