@@ -2,8 +2,10 @@
 
 Each module in this package defines ``register(subparsers)``, adding its subcommand(s) with a
 ``func(args) -> int`` default. Modules are discovered, so a command group lives in one file.
-A :class:`~facer.errors.FacerError` becomes a one-line ``error: ...`` message and exit code 2;
-Ctrl-C exits with 130 (outputs are written atomically, so nothing half-written is left).
+A :class:`~facer.errors.FacerError` (or an OS error reading or writing a file) becomes a
+one-line ``error: ...`` message and exit code 2; Ctrl-C exits with 130 and SIGTERM with 143,
+both through the same clean-up (outputs are written atomically, so nothing half-written is
+left; a part left by a process killed outright is removed by the next write of that output).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
 
 from facer import __version__
@@ -39,14 +42,41 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    previous = _on_sigterm()
     try:
         return int(args.func(args) or 0)
     except FacerError as err:
         print(f"facer {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:      # a file the checks could not foresee (a full disk, /proc)
+        name = f"{err.filename}: " if err.filename else ""
+        print(f"facer {args.command}: error: {name}{err.strerror or err}", file=sys.stderr)
+        return 2
+    except Terminated:
+        print(f"facer {args.command}: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print(f"facer {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the program runs so every ``finally`` and atomic write cleans
+    up as for Ctrl-C."""
+
+
+def _on_sigterm():
+    """Turn SIGTERM into :class:`Terminated` (main thread only); the previous handler."""
+    def handler(signum, frame):
+        raise Terminated()
+
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except ValueError:          # not the main thread: leave signals alone
+        return None
 
 
 if __name__ == "__main__":

@@ -57,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
     from facer.io.text import read_bytes
     from facer.player import Player
     from facer.progress import Progress
-    from facer.render.scene import Scene, parse_camera, parse_size
+    from facer.errors import FormatError
+    from facer.io.atomic import check_target
+    from facer.render.scene import Scene, check_render_memory, parse_camera, parse_size
     from facer.render.video import check_quality, render_clip, video_format, video_size
 
     out = Path(args.output) if args.output else Path(Path(args.clip).stem + ".mp4")
@@ -65,8 +67,17 @@ def run(args: argparse.Namespace) -> int:
         out_text = args.output
     else:
         out_text = str(out)
+    if (args.output and not out_text.endswith(("/", "\\")) and not out.suffix
+            and not out.is_dir()):
+        raise FormatError("expected a video file ending in .mp4, .webm or .gif, or a folder "
+                          "of PNG frames ending in '/', got no suffix", out_text)
     fmt = video_format(out_text)
+    if fmt == "png":
+        check_target(out / "frame_000000.png", "frames")
+    else:
+        check_target(out, "video")
     requested = parse_size(args.size)
+    check_render_memory(requested, args.aa)
     size = video_size(requested, fmt)
     parse_camera(args.camera)
     check_quality(args.quality)

@@ -117,14 +117,14 @@ def parse_point(text: str, option: str = "--at") -> tuple[float, float]:
     """``"0.15,0.85" -> (0.15, 0.85)``; each coordinate must be in [-1, 1]."""
     from facer.errors import FormatError
 
+    from facer.errors import excerpt
+    from facer.numbers import is_float_text
+
     parts = [s.strip() for s in text.split(",")]
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        v, a = float(parts[0]), float(parts[1])
-    except ValueError:
+    if len(parts) != 2 or not all(map(is_float_text, parts)):
         raise FormatError(f"{option}: expected VALENCE,AROUSAL like 0.15,0.85, got "
-                          f"{text!r}") from None
+                          f"{excerpt(text)}")
+    v, a = float(parts[0]), float(parts[1])
     for axis, x in (("valence", v), ("arousal", a)):
         if not (math.isfinite(x) and -1.0 <= x <= 1.0):
             raise FormatError(f"{option}: coordinate outside the plane: {axis} {x:g} is not in "

@@ -31,8 +31,9 @@ def register(subparsers) -> None:
               facer render --at 0.7,0.3 --size 800x800 -o plane.png"""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("-o", "--output", default="face.png", metavar="PNG",
-                   help="the image to write (default: face.png)")
+    p.add_argument("-o", "--output", default="face.png", metavar="IMAGE",
+                   help="the image to write, in the format its suffix names: .png, .jpg, "
+                   ".webp, .tif (default: face.png)")
     p.add_argument("--face", metavar="FILE",
                    help="a face file (.glb/.gltf, .skin, OBJ set); default: the built-in face")
     source = p.add_mutually_exclusive_group()
@@ -62,7 +63,8 @@ def add_view_options(p: argparse.ArgumentParser, default_aa: str) -> None:
 
 def parse_pose(text: str) -> dict[str, float]:
     """``"jaw.rx=0.3, smile=1"`` -> ``{"jaw.rx": 0.3, "smile": 1.0}`` (errors name the column)."""
-    from facer.errors import FormatError
+    from facer.errors import FormatError, excerpt
+    from facer.numbers import is_float_text
 
     out: dict[str, float] = {}
     pos = 0
@@ -72,34 +74,29 @@ def parse_pose(text: str) -> dict[str, float]:
         if not item.strip():
             if text.strip():
                 raise FormatError(f"--pose: expected NAME=VALUE at column {col}, got nothing "
-                                  f"in {text!r}")
+                                  f"in {excerpt(text)}")
             continue
         name, eq, value = item.partition("=")
         name = name.strip()
         if not eq or not name:
             raise FormatError(f"--pose: expected NAME=VALUE at column {col}, got "
-                              f"{item.strip()!r}")
-        try:
-            number = float(value)
-        except ValueError:
-            raise FormatError(f"--pose: expected a number after '{name}=' at column "
+                              f"{excerpt(item.strip())}")
+        if not is_float_text(value):
+            raise FormatError(f"--pose: expected a number after '{excerpt(name)}=' at column "
                               f"{col + len(item.strip().partition('=')[0]) + 1}, got "
-                              f"{value.strip()!r}") from None
+                              f"{excerpt(value.strip())}")
+        number = float(value)
         if name in out:
-            raise FormatError(f"--pose: {name!r} is given twice")
+            raise FormatError(f"--pose: {excerpt(name)} is given twice")
         out[name] = number
     return out
 
 
 def _parse_point(text: str):
-    from facer.errors import FormatError
+    """``--at``: a point of the plane, each coordinate in [-1, 1] (others are refused)."""
+    from facer.cli.preset import parse_point
 
-    parts = text.split(",")
-    try:
-        v, a = (float(x) for x in parts)
-    except ValueError:
-        raise FormatError(f"--at: expected VALENCE,AROUSAL like 0.7,0.3, got {text!r}") from None
-    return v, a
+    return parse_point(text, "--at")
 
 
 def pose_values(face, args) -> "np.ndarray":  # noqa: F821
@@ -144,17 +141,23 @@ def pose_values(face, args) -> "np.ndarray":  # noqa: F821
 
 def run(args: argparse.Namespace) -> int:
     from facer.io.faces import load_face
-    from facer.render.scene import Scene, parse_camera, parse_size
-    from facer.render.video import write_png
+    from facer.io.atomic import check_target
+    from facer.render.scene import Scene, check_render_memory, parse_camera, parse_size
+    from facer.render.video import image_format, write_image
 
     size = parse_size(args.size)
+    check_render_memory(size, args.aa)
     parse_camera(args.camera)  # fail before the (slower) face build
+    check_target(args.output, "image")
+    image_format(args.output)
+    if args.at:
+        _parse_point(args.at)
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
     face = load_face(args.face)
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)
-    out = write_png(args.output, image)
+    out = write_image(args.output, image)
     print(out)
     return 0

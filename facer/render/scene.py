@@ -53,6 +53,7 @@ subsampling softens edges anyway), ``"ssaa"`` for stills, ``"fxaa"`` in between.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator, Sequence
 
 import numpy as np
@@ -120,6 +121,45 @@ def parse_size(spec: str | Sequence[int]) -> tuple[int, int]:
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
         raise FacerError(f"size: expected width and height in 16..8192, got {w}x{h}")
     return w, h
+
+
+#: Peak memory of one render, measured on the built-in face: a base plus bytes per output
+#: pixel (2x2 supersampling renders four times the pixels).
+RENDER_BASE_BYTES = 300 * 2**20
+RENDER_PIXEL_BYTES = {"none": 50, "fxaa": 50, "ssaa": 200}
+
+
+def render_memory(size: tuple[int, int], aa: str = "none") -> int:
+    """Estimated peak bytes of rendering at ``size`` (W, H) with anti-aliasing ``aa``."""
+    return RENDER_BASE_BYTES + size[0] * size[1] * RENDER_PIXEL_BYTES.get(aa, 200)
+
+
+def available_memory() -> int | None:
+    """Bytes the system can give without swapping (MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_render_memory(size: tuple[int, int], aa: str = "none") -> int:
+    """Refuse a render whose estimated peak (:func:`render_memory`) exceeds the memory
+    available now; returns the estimate."""
+    need = render_memory(size, aa)
+    have = available_memory()
+    if have is not None and need > have:
+        hint = " (or --aa fxaa: a quarter of the pixels)" if aa == "ssaa" else ""
+        raise FacerError(f"size {size[0]}x{size[1]} with --aa {aa}: rendering needs about "
+                         f"{need / 2**30:.1f} GiB, this machine has {have / 2**30:.1f} GiB "
+                         f"available; choose a smaller --size{hint}")
+    return need
 
 
 class _Part:

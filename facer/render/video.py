@@ -52,8 +52,12 @@ import numpy as np
 
 from facer.errors import FacerError, RenderError, ShapeError
 
-__all__ = ["VIDEO_FORMATS", "video_format", "video_size", "VideoWriter", "write_video",
-           "write_png", "render_clip"]
+__all__ = ["VIDEO_FORMATS", "IMAGE_FORMATS", "video_format", "image_format", "video_size",
+           "VideoWriter", "write_video", "write_png", "write_image", "render_clip"]
+
+#: Still images by suffix: the format each is written in (through imageio's Pillow plugin).
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".webp": "WebP",
+                 ".tif": "TIFF", ".tiff": "TIFF"}
 
 VIDEO_FORMATS = ("mp4", "webm", "gif", "png")
 QUEUE_FRAMES = 4      # images waiting for the pipe to ffmpeg, at most
@@ -355,9 +359,16 @@ def _atomic_folder(target: Path) -> Iterator[Path]:
             shown = ", ".join(sorted(other)[:5]) + (" ..." if len(other) > 5 else "")
             raise FacerError(f"{target}: refusing to replace a folder that holds other files "
                              f"({shown}); choose an empty or new folder")
+    from facer.io.atomic import remove_stale_parts
+
     parent = target.parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=parent))
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_parts(target)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".part",
+                                    dir=parent))
+    except OSError as err:
+        raise FacerError(f"{target}: cannot write: {err.strerror or err}") from None
     _public(tmp, 0o777)
     try:
         yield tmp
@@ -396,6 +407,42 @@ def write_video(path: str | os.PathLike[str], images: Iterable[np.ndarray], fps:
         video.write(first)
         for image in it:
             video.write(image)
+    return Path(path)
+
+
+def image_format(path: str | os.PathLike[str]) -> str:
+    """The still-image format a target's suffix names (:data:`IMAGE_FORMATS`); any other
+    suffix, or none, is refused with the list."""
+    from facer.errors import FormatError
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in IMAGE_FORMATS:
+        got = f"'{Path(path).suffix}'" if suffix else "no suffix"
+        raise FormatError(f"expected an image file ending in {', '.join(IMAGE_FORMATS)}, got "
+                          f"{got}", path)
+    return IMAGE_FORMATS[suffix]
+
+
+def write_image(path: str | os.PathLike[str], image: np.ndarray, quality: int = 92) -> Path:
+    """Write one ``(H, W, 3) uint8`` image in the format its suffix names (PNG, JPEG, WebP,
+    TIFF; ``quality`` 1..100 for JPEG and WebP), atomically; returns the path."""
+    import imageio.v3 as iio
+
+    from facer.io.atomic import atomic_path
+
+    fmt = image_format(path)
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] not in (3, 4) or image.dtype != np.uint8:
+        raise ShapeError(f"{path}: expected an (H, W, 3) uint8 image, got "
+                         f"{image.dtype} {image.shape}")
+    if fmt == "PNG":
+        return write_png(path, image)
+    options = {"quality": int(quality)} if fmt in ("JPEG", "WebP") else {}
+    suffix = Path(path).suffix.lower()
+    with atomic_path(path) as tmp:
+        _public(tmp, 0o666)
+        iio.imwrite(tmp, np.ascontiguousarray(image[..., :3] if fmt == "JPEG" else image),
+                    extension=suffix, plugin="pillow", **options)
     return Path(path)
 
 

@@ -39,6 +39,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MAX_MESSAGE = 2000
 MEMORY_CAP = 2 * 2**30          # bytes of address space per child
 TIMEOUT = 5.0                   # seconds per mutant
+STARTUP = 120.0                 # seconds for a child to import facer and build the test rig
 SEED = 20261217
 
 # ------------------------------------------------------------------------------------------
@@ -310,6 +311,20 @@ READERS = {
     "pyfeat": _capture, "livelink": _capture, "obj": read_obj, "gltf": read_gltf,
 }
 
+
+def _selftest(kind: str):
+    """Readers that misbehave on purpose, to test the harness: raise, hang, die."""
+    def run(path: Path) -> None:
+        if kind == "raise":
+            raise KeyError(str(path))
+        if kind == "hang":
+            time.sleep(600)
+        os._exit(3)
+    return run
+
+
+SELFTEST = {f"selftest_{k}": _selftest(k) for k in ("raise", "hang", "die")}
+
 # ------------------------------------------------------------------------------------------
 # Mutations
 # ------------------------------------------------------------------------------------------
@@ -329,11 +344,18 @@ _OPEN = {"clip": ("a = ", "[", "]"), "preset": ("a = ", "[", "]"), "au_map": ("a
          "skin": ("", "{ ", "}"), "morph": ("", "{ ", "}")}
 
 
-def mutate(text: str, reader: str, rng: random.Random) -> str:
-    """One mutant of ``text``: one to three random edits."""
-    for _ in range(rng.choice((1, 1, 2, 3))):
+#: The first mutants of every reader are the known attacks, one each: deep nesting, integers
+#: past Python's digit limit and past a float, the largest floats, non-ASCII digits.
+ATTACKS = [(9, None), (4, "9" * 5000), (4, "1" + "0" * 400), (4, "1e308"), (4, "-1e308"),
+           (4, "1\u00b2"), (4, "18446744073709551616"), (10, None)]
+
+
+def mutate(text: str, reader: str, rng: random.Random, first: tuple | None = None) -> str:
+    """One mutant of ``text``: one to three random edits (``first``: the first edit's
+    operation and number)."""
+    for step in range(1 if first else rng.choice((1, 1, 2, 3))):
         n = len(text)
-        op = rng.randrange(12)
+        op = first[0] if first else rng.randrange(12)
         i = rng.randrange(n + 1)
         if op == 0 and n:                                   # replace a character
             text = text[:i] + rng.choice(TOKENS + ["x", "9", " "]) + text[i + 1:]
@@ -348,7 +370,8 @@ def mutate(text: str, reader: str, rng: random.Random) -> str:
             nums = list(_NUMBER_RE.finditer(text))
             if nums:
                 m = rng.choice(nums)
-                text = text[:m.start()] + rng.choice(NUMBERS) + text[m.end():]
+                number = first[1] if first and first[1] else rng.choice(NUMBERS)
+                text = text[:m.start()] + number + text[m.end():]
         elif op == 7:                                       # truncate
             text = text[:i]
         elif op == 8:                                       # a line removed or repeated
@@ -360,9 +383,24 @@ def mutate(text: str, reader: str, rng: random.Random) -> str:
                 else:
                     lines.insert(k, lines[k] * rng.choice((1, 100)))
                 text = "".join(lines)
+        elif op == 9 and first and reader in ("clip", "preset", "au_map", "arkit_table",
+                                              "gltf"):
+            # deep nesting where a value belongs: in place of a number (TOML, JSON), else as a
+            # new first key (TOML)
+            lead, o, c = _OPEN[reader]
+            nested = o * 100000 + "1" + c * 100000
+            nums = list(_NUMBER_RE.finditer(text))
+            if nums and reader == "gltf":
+                m = rng.choice(nums)
+                text = text[:m.start()] + nested + text[m.end():]
+            else:
+                text = lead + nested + "\n" + text
         elif op == 9:                                       # deep nesting
             lead, o, c = _OPEN.get(reader, ("", "{", "}"))
-            depth = rng.choice((40, 1000, 100000 if reader == "gltf" else 2000))
+            if first:                                       # at a line start
+                i = text.rfind("\n", 0, i) + 1
+            depth = 100000 if first else rng.choice((40, 1000, 100000 if reader == "gltf"
+                                                    else 2000))
             text = text[:i] + lead + o * depth + "1" + c * depth + text[i:]
         elif op == 10:                                      # a long token or line
             text = text[:i] + rng.choice(("x", "9", "a.", "1 ")) * rng.choice((300, 100000)) \
@@ -376,8 +414,26 @@ def mutate(text: str, reader: str, rng: random.Random) -> str:
     return text
 
 
-def mutant_bytes(seed_bytes: bytes, reader: str, index: int, seed: int) -> bytes:
+def _glb_json(data: bytes, edit) -> bytes:
+    """A .glb whose JSON chunk is ``edit(json text)``, lengths in the header kept true."""
+    n = int.from_bytes(data[12:16], "little")
+    js = edit(data[20:20 + n].decode("utf-8", "replace")).encode("utf-8", "surrogatepass")
+    js += b" " * (-len(js) % 4)
+    rest = data[20 + n:]
+    total = 20 + len(js) + len(rest)
+    return (data[:8] + total.to_bytes(4, "little") + len(js).to_bytes(4, "little")
+            + data[16:20] + js + rest)
+
+
+def mutant_bytes(seed_bytes: bytes, reader: str, index: int, seed: int,
+                 n_seeds: int = 1) -> bytes:
+    """Mutant ``index`` of one seed (``n_seeds``: how many seeds the reader has, taken in
+    turn): the first :data:`ATTACKS` go to every seed, then random edits."""
     rng = random.Random(zlib.crc32(f"{reader}:{seed}:{index}".encode()))
+    k = index // n_seeds
+    first = ATTACKS[k] if k < len(ATTACKS) else None
+    if seed_bytes[:4] == b"glTF" and first:
+        return _glb_json(seed_bytes, lambda js: mutate(js, reader, rng, first))
     if seed_bytes[:4] == b"glTF":                           # binary: byte-level edits
         data = bytearray(seed_bytes)
         for _ in range(rng.choice((1, 2, 4))):
@@ -397,7 +453,7 @@ def mutant_bytes(seed_bytes: bytes, reader: str, index: int, seed: int) -> bytes
                 data = data[:j] + js + data[n:]
         return bytes(data)
     text = seed_bytes.decode("utf-8")
-    return mutate(text, reader, rng).encode("utf-8", "surrogatepass")
+    return mutate(text, reader, rng, first).encode("utf-8", "surrogatepass")
 
 
 # ------------------------------------------------------------------------------------------
@@ -421,16 +477,18 @@ def child(reader: str, seeds: list[str], seed: int, work: str) -> None:
     sys.setrecursionlimit(1000)
     from facer.errors import FacerError
 
-    fn = READERS[reader]
+    fn = READERS.get(reader) or SELFTEST[reader]
     if reader == "anim":
         (Path(work) / "face.skel").write_text(SKEL)
     blobs = [Path(s).read_bytes() for s in seeds]
     _character()
     out = sys.stdout
+    out.write("ready\n")
+    out.flush()
     for line in sys.stdin:
         index = int(line)
         src = Path(seeds[index % len(seeds)])
-        data = mutant_bytes(blobs[index % len(seeds)], reader, index, seed)
+        data = mutant_bytes(blobs[index % len(seeds)], reader, index, seed, len(seeds))
         target = Path(work) / src.name
         target.write_bytes(data)
         rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -491,6 +549,19 @@ def _spawn(reader: str, seeds: list[Path], seed: int, work: Path) -> subprocess.
         stderr=subprocess.DEVNULL, env=env, text=True, bufsize=1)
 
 
+def run_readers(seeds: dict[str, list[Path]], mutants: int, readers: list[str] | None = None,
+                seed: int = SEED, timeout: float = TIMEOUT, workers: int = 2
+                ) -> dict[str, Report]:
+    """:func:`run_reader` for several readers, ``workers`` children at a time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    names = list(readers or READERS)
+    with ThreadPoolExecutor(workers) as pool:
+        futures = {r: pool.submit(run_reader, r, seeds[r], mutants, seed, timeout)
+                   for r in names}
+        return {r: f.result() for r, f in futures.items()}
+
+
 def run_reader(reader: str, seeds: list[Path], mutants: int, seed: int = SEED,
                timeout: float = TIMEOUT) -> Report:
     """Run ``mutants`` mutants of ``seeds`` through ``reader`` in child processes."""
@@ -500,12 +571,13 @@ def run_reader(reader: str, seeds: list[Path], mutants: int, seed: int = SEED,
         for index in range(mutants):
             if proc is None or proc.poll() is not None:
                 proc = _spawn(reader, seeds, seed, Path(work))
-                first = True
+                up, _, _ = select.select([proc.stdout], [], [], STARTUP)
+                if not up or proc.stdout.readline() != "ready\n":
+                    proc.kill()
+                    raise RuntimeError(f"fuzz child for {reader} did not start")
             proc.stdin.write(f"{index}\n")
             proc.stdin.flush()
-            limit = timeout + (30.0 if first else 0.0)      # start-up: imports, the test rig
-            first = False
-            ready, _, _ = select.select([proc.stdout], [], [], limit)
+            ready, _, _ = select.select([proc.stdout], [], [], timeout)
             line = proc.stdout.readline() if ready else ""
             report.mutants += 1
             if not line:
@@ -535,7 +607,8 @@ def run_reader(reader: str, seeds: list[Path], mutants: int, seed: int = SEED,
 
 def mutant_text(reader: str, seeds: list[Path], index: int, seed: int = SEED) -> bytes:
     """The bytes of mutant ``index`` (to reproduce an escape)."""
-    return mutant_bytes(seeds[index % len(seeds)].read_bytes(), reader, index, seed)
+    return mutant_bytes(seeds[index % len(seeds)].read_bytes(), reader, index, seed,
+                        len(seeds))
 
 
 def distinct(escapes: list) -> list:
@@ -567,6 +640,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mutants", type=int, default=10000)
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--timeout", type=float, default=TIMEOUT)
+    ap.add_argument("--workers", type=int, default=2, help="readers fuzzed at once")
     ap.add_argument("--show", type=int, default=8, help="escapes shown per reader (distinct)")
     ap.add_argument("--repro", type=int, help="run mutant REPRO of one reader in-process")
     ap.add_argument("--child", help=argparse.SUPPRESS)
@@ -590,13 +664,13 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"unknown readers {unknown}; known: {', '.join(READERS)}")
     with tempfile.TemporaryDirectory(prefix="fuzz-seeds-") as folder:
         seeds = write_seeds(Path(folder))
-        reports = []
-        for reader in args.readers or list(READERS):
-            t0 = time.perf_counter()
-            rep = run_reader(reader, seeds[reader], args.mutants, args.seed, args.timeout)
-            reports.append(rep)
-            print(f"{reader}: {rep.mutants} mutants in {time.perf_counter() - t0:.1f} s",
-                  file=sys.stderr)
+        t0 = time.perf_counter()
+        reports = list(run_readers(seeds, args.mutants, args.readers or None, args.seed,
+                                   args.timeout, args.workers).values())
+        print(f"{sum(r.mutants for r in reports)} mutants in {time.perf_counter() - t0:.1f} s",
+              file=sys.stderr)
+        for rep in reports:
+            print(f"{rep.reader}:", file=sys.stderr)
             for index, detail in distinct(rep.escapes)[:args.show]:
                 print(f"  escape #{index}: {detail}", file=sys.stderr)
             for index in rep.timeouts[:5]:
