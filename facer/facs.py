@@ -534,6 +534,9 @@ class AUMap:
         clean: dict[str, dict[str, float]] = {}
         for key, gains in entries.items():
             where = self._where((key,))
+            if not isinstance(key, str) or _KEY_RE.fullmatch(key) is None:
+                raise FormatError(f"expected an AU key like 'AU12', 'AU12L' or 'AU12R', got "
+                                  f"{excerpt(key)}", *self._loc((key,)))
             split_key(key, where)
             if not isinstance(gains, Mapping):
                 raise FormatError(f"AU map {key}: expected a table of DOF = gain, got "
