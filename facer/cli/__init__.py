@@ -43,8 +43,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     previous = _on_sigterm()
+    _TERM.clear()
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        check_terminated()       # a SIGTERM whose exception a C callback swallowed
+        return code
     except FacerError as err:
         print(f"facer {args.command}: error: {err}", file=sys.stderr)
         return 2
@@ -68,9 +71,31 @@ class Terminated(BaseException):
     up as for Ctrl-C."""
 
 
+_TERM: list = []         # not empty once SIGTERM arrived
+
+
+def check_terminated() -> None:
+    """Raise :class:`Terminated` if SIGTERM arrived: long loops call it once per item, since
+    an exception raised inside a C library's callback (VTK observers) can be swallowed."""
+    if _TERM:
+        raise Terminated()
+
+
+class Watched:
+    """A progress object whose ``update`` first calls :func:`check_terminated`."""
+
+    def __init__(self, progress) -> None:
+        self.progress = progress
+
+    def update(self, n: int = 1) -> None:
+        check_terminated()
+        self.progress.update(n)
+
+
 def _on_sigterm():
     """Turn SIGTERM into :class:`Terminated` (main thread only); the previous handler."""
     def handler(signum, frame):
+        _TERM.append(signum)
         raise Terminated()
 
     try:
