@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.facer-installed
 OUT    ?= out
 
-.PHONY: all demo test bench gallery sysdeps install clean
+.PHONY: all demo test bench gallery fuzz sysdeps install clean
 
 all: test
 
@@ -35,6 +35,9 @@ test: $(STAMP) sysdeps
 bench: $(STAMP) sysdeps
 	$(PY) bench/core.py
 	@for b in bench/*.py; do [ "$$b" = bench/core.py ] || $(PY) $$b; done
+
+fuzz: $(STAMP)
+	$(PY) tests/fuzz/harness.py --mutants $${MUTANTS:-10000}
 
 gallery: $(STAMP) sysdeps
 	$(VENV)/bin/facer gallery -o $(OUT)/gallery

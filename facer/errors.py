@@ -85,8 +85,9 @@ class FormatError(FacerError, ValueError):
 
 
 def _known_list(known: Iterable[str], limit: int = 40) -> str:
-    known = list(known)
-    shown = ", ".join(known[:limit])
+    known = [k if len(str(k)) <= EXCERPT_CHARS else f"{str(k)[:EXCERPT_CHARS]}..."
+             for k in known]
+    shown = ", ".join(map(str, known[:limit]))
     if len(known) > limit:
         shown += f", ... ({len(known) - limit} more)"
     return shown or "(none)"

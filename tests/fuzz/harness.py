@@ -128,6 +128,40 @@ PYFEAT = """frame,FaceScore,approx_time,AU01,AU02,AU12,AU45
 """
 
 
+RIG = """expressions = [
+    "jaw_open = 0.5*smile + clamp(surprise, 0, 1)",
+    "DOF[3] = DOF[0]*2",
+]
+
+[dofs.smile]
+default = 0.0
+min = 0.0
+max = 1.0
+kind = "morph"
+
+[dofs.surprise]
+max = 1
+
+[dofs.jaw_open]
+min = -0.5
+max = 0.5
+
+[dofs.cheek_raise_L]
+
+[dofs."jaw.rx"]
+kind = "joint"
+
+[groups.smile]
+cheek_raise_L = 0.4
+
+[morphs]
+smile = "smile"
+
+[joints]
+"jaw.rx" = "jaw.x"
+"""
+
+
 def _livelink() -> str:
     from facer.io.arkit import ARKIT_NAMES
 
@@ -185,6 +219,7 @@ def write_seeds(folder: Path) -> dict[str, list[Path]]:
         "preset": sorted((ROOT / "presets" / "emotions").glob("*.toml")),
         "au_map": [ROOT / "presets" / "au" / "builtin.toml"],
         "arkit_table": [ROOT / "presets" / "au" / "arkit52.toml"],
+        "rig": [put("face.rig.toml", RIG)],
         "facs_code": [put("code.txt", "1C+2C+5B+R12A+AU14L:0.4+26\n")],
         "skel": [put("face.skel", SKEL)],
         "skin": [put("face.skin", SKIN)],
@@ -248,6 +283,15 @@ def read_arkit_table(path: Path) -> None:
     load_arkit_table(path, approximations=True)
 
 
+def read_rig(path: Path) -> None:
+    import numpy as np
+
+    from facer.rig import Rig
+
+    rig = Rig.from_toml(path)
+    rig.resolve(np.tile(rig.dofs.defaults, (2, 1)))
+
+
 def read_facs_code(path: Path) -> None:
     from facer.facs import parse_code
 
@@ -306,7 +350,7 @@ def read_gltf(path: Path) -> None:
 
 READERS = {
     "clip": read_clip, "preset": read_preset, "au_map": read_au_map,
-    "arkit_table": read_arkit_table, "facs_code": read_facs_code, "skel": read_skel,
+    "arkit_table": read_arkit_table, "rig": read_rig, "facs_code": read_facs_code, "skel": read_skel,
     "skin": read_skin, "morph": read_morph, "anim": read_anim, "openface": _capture,
     "pyfeat": _capture, "livelink": _capture, "obj": read_obj, "gltf": read_gltf,
 }
@@ -338,7 +382,7 @@ TOKENS = ["{", "}", "[", "]", "=", ",", ":", ".", '"', "'", "#", "\n", "\r", "\t
           "channel", "AU", "AU12", "preset:", "valence", "arousal", "f", "v", "vt", "vn",
           "true", "nan", "null", "{}", "[]", "\"\"", "\udcff"]
 _NUMBER_RE = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-_OPEN = {"clip": ("a = ", "[", "]"), "preset": ("a = ", "[", "]"), "au_map": ("a = ", "[", "]"),
+_OPEN = {"rig": ("a = ", "[", "]"), "clip": ("a = ", "[", "]"), "preset": ("a = ", "[", "]"), "au_map": ("a = ", "[", "]"),
          "arkit_table": ("a = ", "[", "]"), "gltf": ("", "[", "]"),
          "skel": ("", "balljoint j { ", "}"), "anim": ("", "channel { ", "}"),
          "skin": ("", "{ ", "}"), "morph": ("", "{ ", "}")}
@@ -384,7 +428,7 @@ def mutate(text: str, reader: str, rng: random.Random, first: tuple | None = Non
                     lines.insert(k, lines[k] * rng.choice((1, 100)))
                 text = "".join(lines)
         elif op == 9 and first and reader in ("clip", "preset", "au_map", "arkit_table",
-                                              "gltf"):
+                                              "rig", "gltf"):
             # deep nesting where a value belongs: in place of a number (TOML, JSON), else as a
             # new first key (TOML)
             lead, o, c = _OPEN[reader]
