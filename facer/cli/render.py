@@ -82,7 +82,7 @@ def parse_pose(text: str) -> dict[str, float]:
             raise FormatError(f"--pose: expected NAME=VALUE at column {col}, got "
                               f"{excerpt(item.strip())}")
         if not is_float_text(value):
-            raise FormatError(f"--pose: expected a number after '{excerpt(name)}=' at column "
+            raise FormatError(f"--pose: expected a number after '{name[:60]}=' at column "
                               f"{col + len(item.strip().partition('=')[0]) + 1}, got "
                               f"{excerpt(value.strip())}")
         number = float(value)

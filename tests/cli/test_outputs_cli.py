@@ -42,9 +42,10 @@ def test_render_writes_the_format_its_suffix_names(tmp_path, rig_face, name, mag
     out = tmp_path / name
     assert main(["render", "-q", "--size", "48x32", "--aa", "none", "-o", str(out)]) == 0
     assert out.read_bytes()[:len(magic)] == magic
-    import imageio.v3 as iio
+    from PIL import Image
 
-    assert iio.imread(out).shape[:2] == (32, 48)
+    with Image.open(out) as im:
+        assert im.size == (48, 32)
     assert sorted(p.name for p in tmp_path.iterdir()) == [name]
 
 
