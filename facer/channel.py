@@ -313,8 +313,9 @@ class Channel:
         self.values = values
         self._codes_in, self._num_in = _encode_tangents(tangent_in, k, "tangent_in")
         self._codes_out, self._num_out = _encode_tangents(tangent_out, k, "tangent_out")
-        self.slopes_in, self.slopes_out = _resolve_slopes(
-            times, values, self._codes_in, self._num_in, self._codes_out, self._num_out)
+        with np.errstate(over="ignore", invalid="ignore"):     # checked just below
+            self.slopes_in, self.slopes_out = _resolve_slopes(
+                times, values, self._codes_in, self._num_in, self._codes_out, self._num_out)
         for field, arr in (("tangent_in", self.slopes_in), ("tangent_out", self.slopes_out)):
             bad = np.flatnonzero(~(np.abs(arr) <= MAX_SLOPE))
             if bad.size:

@@ -75,21 +75,10 @@ _TERM: list = []         # not empty once SIGTERM arrived
 
 
 def check_terminated() -> None:
-    """Raise :class:`Terminated` if SIGTERM arrived: long loops call it once per item, since
-    an exception raised inside a C library's callback (VTK observers) can be swallowed."""
+    """Raise :class:`Terminated` if SIGTERM arrived (renders hold it until VTK is done,
+    :mod:`facer.render.scene`; this catches one that a C library swallowed all the same)."""
     if _TERM:
         raise Terminated()
-
-
-class Watched:
-    """A progress object whose ``update`` first calls :func:`check_terminated`."""
-
-    def __init__(self, progress) -> None:
-        self.progress = progress
-
-    def update(self, n: int = 1) -> None:
-        check_terminated()
-        self.progress.update(n)
 
 
 def _on_sigterm():

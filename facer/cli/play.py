@@ -57,7 +57,6 @@ def run(args: argparse.Namespace) -> int:
     from facer.io.text import read_bytes
     from facer.player import Player
     from facer.progress import Progress
-    from facer.cli import Watched
     from facer.errors import FormatError
     from facer.io.atomic import check_target
     from facer.render.scene import Scene, check_render_memory, parse_camera, parse_size
@@ -95,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         with Progress(len(player), "facer play", quiet=args.quiet) as bar:
             written = render_clip(scene, player.chunks(CHUNK_FRAMES), out_text, player.fps,
-                                  quality=args.quality, progress=Watched(bar))
+                                  quality=args.quality, progress=bar)
     say(f"facer play: {len(player)} frames at {player.fps:g} fps, {size[0]}x{size[1]}")
     print(written)
     return 0

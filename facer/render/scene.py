@@ -907,14 +907,17 @@ def render_mesh(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray |
 
 
 class _ctrl_c_after_render:
-    """Hold Ctrl-C (SIGINT) while VTK renders and deliver it once the render is over.
+    """Hold Ctrl-C (SIGINT) and SIGTERM while VTK renders and deliver them once the render is
+    over.
 
     VTK calls the scene's Python observers from inside ``Render()``; a KeyboardInterrupt raised
     in one of them makes VTK end the process on the spot ("Caught a Ctrl-C within python,
     exiting program"), so no ``with`` block gets to remove a temporary video or stop ffmpeg.
-    While the render runs, a SIGINT is only noted; afterwards the previous handler gets it
-    (Python's default raises KeyboardInterrupt here, outside VTK). Only the main thread can
-    hold signals; elsewhere this does nothing (Python delivers signals to the main thread).
+    While the render runs, a signal is only noted; afterwards the previous handler gets it
+    (Python's default raises KeyboardInterrupt here, outside VTK; the command line raises its
+    own exception for SIGTERM). Only signals with a Python handler are held. Only the main
+    thread can hold signals; elsewhere this does nothing (Python delivers signals to the main
+    thread).
     """
 
     __slots__ = ("previous", "pending")
@@ -923,25 +926,27 @@ class _ctrl_c_after_render:
         import signal
         import threading
 
-        self.previous = self.pending = None
+        self.previous, self.pending = {}, []
         if threading.current_thread() is threading.main_thread():
-            handler = signal.getsignal(signal.SIGINT)
-            if callable(handler):  # SIG_IGN / SIG_DFL / None: nothing Python would raise
-                self.previous = handler
-                signal.signal(signal.SIGINT, self._note)
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                handler = signal.getsignal(sig)
+                if callable(handler):  # SIG_IGN / SIG_DFL / None: nothing Python would raise
+                    self.previous[sig] = handler
+                    signal.signal(sig, self._note)
         return self
 
     def _note(self, signum, frame) -> None:
-        self.pending = (signum, frame)
+        self.pending.append((signum, frame))
 
     def __exit__(self, *exc) -> None:
-        if self.previous is None:
+        if not self.previous:
             return
         import signal
 
-        signal.signal(signal.SIGINT, self.previous)
-        if self.pending is not None:
-            self.previous(*self.pending)
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        for signum, frame in self.pending[:1]:
+            self.previous[signum](signum, frame)
 
 
 def _blend_setter(scene: Scene, blend: bool):
