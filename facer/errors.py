@@ -31,6 +31,7 @@ __all__ = [
 ]
 
 EXCERPT_CHARS = 60
+MAX_MESSAGE = 1000      # a FormatError's message is cut to about this length
 
 
 def excerpt(value: object, limit: int = EXCERPT_CHARS) -> str:
@@ -63,6 +64,8 @@ class FormatError(FacerError, ValueError):
     """A file (or a string given in place of one) does not follow its format.
 
     ``str(err)`` is ``"path:line:col: message"``, leaving out the parts that are unknown.
+    Messages quote their input through :func:`excerpt`; one longer than :data:`MAX_MESSAGE`
+    all the same is cut in the middle.
     """
 
     def __init__(
@@ -72,6 +75,9 @@ class FormatError(FacerError, ValueError):
         line: int | None = None,
         col: int | None = None,
     ) -> None:
+        if len(message) > MAX_MESSAGE:   # a quote that escaped excerpt(): keep both ends
+            message = (f"{message[:MAX_MESSAGE // 2]} ... ({len(message)} characters) ... "
+                       f"{message[-MAX_MESSAGE // 4:]}")
         self.message = message
         self.path = None if path is None else str(path)
         self.line = line

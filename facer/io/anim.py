@@ -81,7 +81,7 @@ def _joint_targets(data: AnimData, character: Character | None,
     if (len(data.channels) - 3) % 3 or len(data.channels) < 3:
         raise FormatError(f"expected 3 + 3·joints channels (root translation, then x, y, z per "
                           f"joint), got {len(data.channels)}", where,
-                          data.channels[-1].line if data.channels else None)
+                          data.channels[-1].line if data.channels else data.line)
     if character is not None:
         skeleton = character.skeleton
         if skeleton is None:

@@ -139,21 +139,23 @@ def _load_table(path: str, size: int, mtime_ns: int
 
     def gains_of(keypath: tuple[str, ...], entries: object) -> dict[str, float]:
         table = ".".join(keypath)
+        table = table if len(table) <= 60 else table[:60] + "..."
         if not isinstance(entries, dict):
             raise pos.error(f"expected a table [{table}] of AU = gain entries, got "
                             f"{type(entries).__name__}", keypath, value=True)
         gains = {}
         for au, gain in entries.items():
+            name = excerpt(au)[1:-1] if len(au) <= 60 else excerpt(au)
             if isinstance(gain, bool) or not isinstance(gain, (int, float)):
-                raise pos.error(f"[{table}] {au}: expected a number (gain), got {excerpt(gain)}",
-                                (*keypath, au), value=True)
-            gains[au] = to_float(gain, f"[{table}] {au}: gain", pos.at((*keypath, au), True))
+                raise pos.error(f"[{table}] {name}: expected a number (gain), got "
+                                f"{excerpt(gain)}", (*keypath, au), value=True)
+            gains[au] = to_float(gain, f"[{table}] {name}: gain", pos.at((*keypath, au), True))
         return gains
 
     table, approx = {}, {}
     for shape, entries in data.items():
         if not isinstance(entries, dict):
-            raise pos.error(f"expected a table [{shape}] of AU = gain entries, got "
+            raise pos.error(f"expected a table [{shape[:60]}] of AU = gain entries, got "
                             f"{type(entries).__name__}", (shape,), value=True)
         entries = dict(entries)
         extra = entries.pop("approximates", None)

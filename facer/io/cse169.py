@@ -682,9 +682,9 @@ def _parse_material(toks: _Tokens, name: str) -> dict[str, str]:
         if word == "{":
             raise toks.error(f"expected a property in material {excerpt(name)}, got '{{'")
         toks.pos += 1
-        value = toks.next(f"a value after '{word}' in material {excerpt(name)}")
+        value = toks.next(f"a value after {excerpt(word)} in material {excerpt(name)}")
         if value in ("{", "}"):
-            raise toks.error(f"expected a value after '{word}' in material {excerpt(name)}, got "
+            raise toks.error(f"expected a value after {excerpt(word)} in material {excerpt(name)}, got "
                              f"{excerpt(value)}", toks.pos - 1)
         props[word] = value
 

@@ -493,7 +493,8 @@ def mutant_bytes(seed_bytes: bytes, reader: str, index: int, seed: int,
             else:
                 n = 20 + int.from_bytes(data[12:16], "little")
                 j = rng.randrange(20, max(21, n))
-                js = mutate(data[j:n].decode("utf-8", "replace"), "gltf", rng).encode()
+                js = mutate(data[j:n].decode("utf-8", "replace"), "gltf", rng).encode(
+                    "utf-8", "surrogatepass")
                 data = data[:j] + js + data[n:]
         return bytes(data)
     text = seed_bytes.decode("utf-8")

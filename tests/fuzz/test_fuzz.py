@@ -22,9 +22,10 @@ MUTANTS = 200
 # Readers whose known escapes are fixed in their own rewrite; strict, so the marker must go
 # once they pass.
 KNOWN = {
-    "obj": "OBJ reader: face index >= 2**64 (OverflowError), a whole-file error without a "
-           "line, unbounded quotes of long tokens",
-    "gltf": "glTF reader: deeply nested JSON (RecursionError)",
+    "obj": "OBJ reader: a face index >= 2**64 (OverflowError), 'no v lines' without a line, "
+           "huge coordinates (numpy overflow warnings)",
+    "gltf": "glTF reader: deeply nested JSON (RecursionError), JSON integers past 4300 digits "
+            "(ValueError), a numpy invalid-cast warning",
 }
 
 
