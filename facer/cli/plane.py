@@ -34,8 +34,9 @@ def register(subparsers) -> None:
               facer plane -o plane.png --face head.glb --dir my-presets"""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("-o", "--output", default="plane.png", metavar="PNG",
-                   help="the sheet to write (default: plane.png)")
+    p.add_argument("-o", "--output", default="plane.png", metavar="IMAGE",
+                   help="the sheet to write, in the format its suffix names: .png, .jpg, "
+                   ".webp, .tif (default: plane.png)")
     p.add_argument("--grid", type=int, default=5, metavar="N",
                    help="faces per row and column, at least 2 (default: 5)")
     p.add_argument("--method", metavar="METHOD",
@@ -242,13 +243,16 @@ def run(args: argparse.Namespace) -> int:
     from facer.emotion import load_presets
     from facer.io import faces
     from facer.render.scene import parse_camera
-    from facer.render.video import write_png
+    from facer.io.atomic import check_target
+    from facer.render.video import image_format, write_image
 
     from facer.emotion import METHODS
     from facer.errors import UnknownNameError
 
     grid_points(args.grid)  # fail on bad arguments before the (slower) face build
     parse_camera(args.camera)
+    check_target(args.output, "image")
+    image_format(args.output)
     if args.method is not None and args.method not in METHODS:
         raise UnknownNameError("blend method", [args.method], METHODS, "--method")
     presets = load_presets(args.dir)
@@ -268,7 +272,7 @@ def run(args: argparse.Namespace) -> int:
                                 args.aa, progress)
     for w in caught:
         say(f"facer plane: warning: {w.message}")
-    out = write_png(args.output, sheet)
+    out = write_image(args.output, sheet)
     say(f"facer plane: {n} faces, {sheet.shape[1]}x{sheet.shape[0]} pixels")
     print(out)
     return 0
