@@ -667,7 +667,7 @@ class _RigPositions:
                 where = pos.string_column(path, 0) or pos.find(path)
                 return (pos.path, *(where or (None, None)))
         if key is None:                     # a whole section: the line of its header or key
-            where = pos.find((section,))
+            where = pos.find((section,)) or pos.end()     # missing: the end of the file
             where = where and (where[0], None)
         elif not section:                   # a top-level key
             where = pos.find((key,))

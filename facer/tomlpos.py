@@ -251,6 +251,12 @@ class TomlPositions:
         """``(file, line, col)`` of :meth:`find`: the location arguments of a FormatError."""
         return (self.path, *(self.find(path, value) or (None, None)))
 
+    def end(self) -> Position:
+        """(line, col) just after the last non-blank character of the document: where a
+        missing section belongs."""
+        body = self.text.rstrip()
+        return self._lc(len(body)) if body else (1, 1)
+
     def label(self, path: Sequence, value: bool = False) -> str | None:
         """``"file:line:col"`` of :meth:`find` (as much of it as is known; None without a
         file name)."""
