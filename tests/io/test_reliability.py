@@ -215,6 +215,7 @@ def test_a_small_skin_with_a_huge_binding_count_uses_little_memory(tmp_path):
     assert out.returncode == 0 and f"{path}:3:10:" in out.stdout, out.stderr[-500:]
 
 
+@pytest.mark.filterwarnings("ignore::facer.io.cse169.CSE169Warning")
 @pytest.mark.parametrize("text", ["", "# nothing here\n", "normals 1 { 0 0 1 }\n"])
 def test_missing_blocks_are_located_at_the_end_of_the_file(text):
     with pytest.raises(FormatError) as err:
