@@ -51,7 +51,6 @@ moves nothing by default, so a clip written in AUs plays on any face with an AU 
 
 from __future__ import annotations
 
-import math
 import re
 import warnings
 import weakref

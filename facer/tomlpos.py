@@ -36,7 +36,6 @@ import re
 import tomllib
 from collections.abc import Sequence
 from os import PathLike
-from pathlib import Path
 from typing import Any
 
 from facer.errors import FormatError

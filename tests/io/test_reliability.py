@@ -19,7 +19,7 @@ from facer.facs import AUMap, parse_code
 from facer.io.arkit import load_arkit_table
 from facer.io.capture import read_livelink, read_openface, read_pyfeat
 from facer.io.clips import load_clip
-from facer.io.cse169 import parse_anim, parse_skel, parse_skin, read_skin
+from facer.io.cse169 import parse_anim, parse_skel, parse_skin
 from facer.io.presets import load_preset
 from facer.player import Player
 from facer.testrig import test_rig
