@@ -575,7 +575,7 @@ class Rig:
             if bad:
                 fail(f"expressions: expected target = \"expression text\", got {bad[0]} = "
                      f"{expressions[bad[0]]!r}", "expressions", bad[0])
-        elif isinstance(expressions, list):
+        elif isinstance(expressions, (list, tuple)):
             for i, e in enumerate(expressions):
                 if not isinstance(e, str):
                     fail(f"expressions: expected strings \"target = expr\", got {excerpt(e)}",

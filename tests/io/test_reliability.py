@@ -312,3 +312,21 @@ def test_livelink_timecode_with_a_400_digit_frame(tmp_path):
     with pytest.raises(FormatError, match="give timecode_fps") as err:
         read_livelink(path)
     located(err, path, 3)
+
+
+# -- rigs ---------------------------------------------------------------------------------
+
+def test_a_rig_without_expressions_and_with_large_gains_reads(tmp_path):
+    import numpy as np
+
+    from facer.rig import Rig
+
+    path = _toml(tmp_path, "r.toml", "[dofs.smile]\nmax = 1\n[dofs.cheek]\nmax = 1\n"
+                 "[groups.smile]\ncheek = 1" + "0" * 90 + "\n")
+    rig = Rig.from_toml(path)
+    out = rig.resolve(np.array([[1.0, 0.0]]))
+    assert np.isfinite(out).all() and out[0, 1] == 1.0      # clamped to its max
+    path = _toml(tmp_path, "r.toml", "[dofs.smile]\n[groups.smile]\ncheek = 1" + "0" * 400)
+    with pytest.raises(FormatError) as err:
+        Rig.from_toml(path)
+    located(err, path, 3)
