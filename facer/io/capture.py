@@ -261,7 +261,7 @@ def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge
                           "'AUxx_r'), got other columns", table.path, 1)
     for need in ("timestamp", "success"):
         if table.column(need) is None:
-            raise FormatError(f"expected a column {excerpt(need)} in the OpenFace header",
+            raise FormatError(f"expected a column {need!r} in the OpenFace header",
                               table.path, 1)
     if fmt == "openface2":
         ids = table.numbers(table.column("face_id"), "face id")
