@@ -75,9 +75,7 @@ class FormatError(FacerError, ValueError):
         line: int | None = None,
         col: int | None = None,
     ) -> None:
-        if len(message) > MAX_MESSAGE:   # a quote that escaped excerpt(): keep both ends
-            message = (f"{message[:MAX_MESSAGE // 2]} ... ({len(message)} characters) ... "
-                       f"{message[-MAX_MESSAGE // 4:]}")
+        message = _bounded(message)
         self.message = message
         self.path = None if path is None else str(path)
         self.line = line
@@ -88,6 +86,15 @@ class FormatError(FacerError, ValueError):
         where = [p for p in (self.path, self.line, self.col) if p is not None]
         prefix = ":".join(str(p) for p in where)
         return f"{prefix}: {self.message}" if prefix else self.message
+
+
+def _bounded(message: str) -> str:
+    """``message`` cut in the middle when longer than :data:`MAX_MESSAGE` (a quote of input
+    that did not go through :func:`excerpt`): both ends kept."""
+    if len(message) <= MAX_MESSAGE:
+        return message
+    return (f"{message[:MAX_MESSAGE // 2]} ... ({len(message)} characters) ... "
+            f"{message[-MAX_MESSAGE // 4:]}")
 
 
 def _known_list(known: Iterable[str], limit: int = 40) -> str:
@@ -147,6 +154,7 @@ class ExpressionError(FacerError, ValueError):
 
     def __init__(self, message: str, expression: str, column: int | None = None,
                  where: str | None = None) -> None:
+        message = _bounded(message)
         self.message = message
         self.expression = expression
         self.column = column

@@ -90,7 +90,7 @@ def _joint_targets(data: AnimData, character: Character | None,
         if len(skeleton) != n_joints:
             raise FormatError(f"expected {3 + 3 * len(skeleton)} channels for the "
                               f"{len(skeleton)} joints of {excerpt(character.name)}, got "
-                              f"{len(data.channels)} ({n_joints} joints)", where)
+                              f"{len(data.channels)} ({n_joints} joints)", where, data.line)
         by_axis = {binding: dof for dof, binding in character.rig.joint_bindings.items()}
         targets = []
         for j, joint in enumerate(skeleton.names):
@@ -107,7 +107,7 @@ def _joint_targets(data: AnimData, character: Character | None,
         if len(joint_names) != n_joints:
             raise FormatError(f"expected {3 + 3 * len(joint_names)} channels for the "
                               f"{len(joint_names)} joints of the skeleton, got "
-                              f"{len(data.channels)} ({n_joints} joints)", where)
+                              f"{len(data.channels)} ({n_joints} joints)", where, data.line)
         bases = joint_dof_names(joint_names)
     else:
         bases = [f"joint{j}" for j in range(n_joints)]
