@@ -13,7 +13,7 @@ NODE_DIR   := .node
 NODE_STAMP := $(NODE_DIR)/.facer-installed
 NODE_PKGS  := gltf-validator@2.0.0-dev.3.10 three@0.187.0
 
-.PHONY: all demo test bench gallery sysdeps browser install node-tools clean
+.PHONY: all demo test bench gallery fuzz sysdeps browser install node-tools clean
 
 all: test
 
@@ -54,6 +54,9 @@ test: $(STAMP) sysdeps browser node-tools
 bench: $(STAMP) sysdeps
 	$(PY) bench/core.py
 	@for b in bench/*.py; do [ "$$b" = bench/core.py ] || $(PY) $$b; done
+
+fuzz: $(STAMP)
+	$(PY) tests/fuzz/harness.py --mutants $${MUTANTS:-10000}
 
 gallery: $(STAMP) sysdeps
 	$(VENV)/bin/facer gallery -o $(OUT)/gallery

@@ -51,7 +51,6 @@ moves nothing by default, so a clip written in AUs plays on any face with an AU 
 
 from __future__ import annotations
 
-import math
 import re
 import warnings
 import weakref
@@ -64,13 +63,19 @@ import numpy as np
 from facer.channel import Channel, ChannelSet
 from facer.dof import Pose
 from facer.errors import DuplicateNameError, FacerError, NonFiniteError, ShapeError, \
-    UnknownNameError
+    UnknownNameError, excerpt
+from facer.numbers import MAX_MAGNITUDE
 
 if TYPE_CHECKING:  # pragma: no cover
     from facer.character import Character
 
 __all__ = ["Clip", "ClipChannel", "BoundClip", "ClipError", "ClipWarning", "target_kind", "KINDS",
            "EMOTION_COORDINATES"]
+
+#: A clip plays at most MAX_FPS frames per second and holds at most MAX_FRAMES frames (its
+#: range times its fps); times are at most MAX_MAGNITUDE seconds from zero.
+MAX_FPS = 10_000
+MAX_FRAMES = 2**31
 
 KINDS = ("emotion", "preset", "au", "dof")
 EMOTION_COORDINATES = ("valence", "arousal")
@@ -98,7 +103,7 @@ def target_kind(target: str) -> tuple[str, str]:
     """``target -> (kind, name)``: ``"AU12L" -> ("au", "AU12L")``,
     ``"preset:happy" -> ("preset", "happy")``, ``"jaw.rx" -> ("dof", "jaw.rx")``."""
     if not isinstance(target, str) or not target.strip():
-        raise ClipError(f"channel target: expected a non-empty name, got {target!r}")
+        raise ClipError(f"channel target: expected a non-empty name, got {excerpt(target)}")
     target = target.strip()
     prefix, sep, rest = target.partition(":")
     if sep:
@@ -106,7 +111,7 @@ def target_kind(target: str) -> tuple[str, str]:
         if kind in ("preset", "dof", "au"):
             rest = rest.strip()
             if not rest:
-                raise ClipError(f"channel target {target!r}: expected a name after '{prefix}:'")
+                raise ClipError(f"channel target {excerpt(target)}: expected a name after '{prefix}:'")
             return kind, rest
     if target in EMOTION_COORDINATES:
         return "emotion", target
@@ -131,7 +136,7 @@ class ClipChannel:
 
     def __post_init__(self) -> None:
         if not isinstance(self.channel, Channel):
-            raise TypeError(f"ClipChannel {self.target!r}: expected a Channel, got "
+            raise TypeError(f"ClipChannel {excerpt(self.target)}: expected a Channel, got "
                             f"{type(self.channel).__name__}")
         kind, name = target_kind(self.target)
         if kind == "au":
@@ -142,8 +147,8 @@ class ClipChannel:
         object.__setattr__(self, "name", name)
 
     def label(self) -> str:
-        return f"{self.where}: channel {self.target!r}" if self.where else \
-            f"channel {self.target!r}"
+        return f"{self.where}: channel {excerpt(self.target)}" if self.where else \
+            f"channel {excerpt(self.target)}"
 
 
 class Clip:
@@ -171,8 +176,9 @@ class Clip:
             if not isinstance(c, ClipChannel):
                 raise TypeError(f"Clip: expected ClipChannel items, got {type(c).__name__}")
         if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (
-                math.isfinite(fps) and fps > 0):
-            raise ClipError(f"clip fps: expected a positive number, got {fps!r}")
+                0 < fps <= MAX_FPS):
+            raise ClipError(f"clip fps: expected a positive number of at most {MAX_FPS}, got "
+                            f"{excerpt(fps)}")
         self.fps = float(fps)
         self.loop = bool(loop)
         self.name = name
@@ -184,24 +190,33 @@ class Clip:
             if key in seen:
                 first = seen[key]
                 raise DuplicateNameError(
-                    f"{c.label()}: a second channel for {c.kind} {c.name!r} (the first is "
+                    f"{c.label()}: a second channel for {c.kind} {excerpt(c.name)} (the first is "
                     f"{first.where or 'earlier'}); give each target one channel")
             seen[key] = c
         coords = [c for c in self.channels if c.kind == "emotion"]
+        keyed = [c for c in coords if len(c.channel)]
         if len(coords) == 1:
             other = "arousal" if coords[0].name == "valence" else "valence"
             raise ClipError(f"channel {coords[0].target!r}: an emotion trajectory needs both "
                             f"valence and arousal channels; '{other}' is missing",
                             coords[0].where)
+        if len(keyed) == 1:
+            empty = next(c for c in coords if not len(c.channel))
+            raise ClipError(f"channel {empty.target!r}: an emotion trajectory needs keys in "
+                            f"both valence and arousal; this one has none", empty.where)
         if range is None:
             spans = [c.channel.span for c in self.channels if len(c.channel)]
             range = (min(s[0] for s in spans), max(s[1] for s in spans)) if spans else (0, 0)
         try:
             t0, t1 = (float(x) for x in range)
         except (TypeError, ValueError):
-            raise ClipError(f"clip range: expected (t0, t1), got {range!r}") from None
-        if not (math.isfinite(t0) and math.isfinite(t1)) or t1 < t0:
-            raise ClipError(f"clip range: expected finite t0 <= t1, got ({t0:g}, {t1:g})")
+            raise ClipError(f"clip range: expected (t0, t1), got {excerpt(range)}") from None
+        if not (abs(t0) <= MAX_MAGNITUDE and abs(t1) <= MAX_MAGNITUDE) or t1 < t0:
+            raise ClipError(f"clip range: expected t0 <= t1 of magnitude at most "
+                            f"{MAX_MAGNITUDE:g}, got ({t0:g}, {t1:g})")
+        if (t1 - t0) * self.fps > MAX_FRAMES:
+            raise ClipError(f"clip range: expected at most {MAX_FRAMES} frames, got "
+                            f"{(t1 - t0) * self.fps:.3g} ({t1 - t0:g} s at {self.fps:g} fps)")
         self.range = (t0, t1)
         self._bound: dict[tuple[int, str], tuple[weakref.ref, BoundClip]] = {}
 
@@ -230,7 +245,7 @@ class Clip:
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{len(v)} {k}" for k, v in self.layers.items() if v)
-        return (f"Clip({self.name!r}, {self.fps:g} fps, range {self.range[0]:g}..{self.range[1]:g}"
+        return (f"Clip({excerpt(self.name)}, {self.fps:g} fps, range {self.range[0]:g}..{self.range[1]:g}"
                 f" s{', loop' if self.loop else ''}, channels: {kinds or 'none'})")
 
     # -- time ----------------------------------------------------------------------------
@@ -252,7 +267,7 @@ class Clip:
         (:class:`UnknownNameError`). Unknown DOFs and presets always raise.
         """
         if missing not in ("warn", "ignore", "error"):
-            raise ValueError(f"missing: expected 'warn', 'ignore' or 'error', got {missing!r}")
+            raise ValueError(f"missing: expected 'warn', 'ignore' or 'error', got {excerpt(missing)}")
         key = (id(character), missing)
         hit = self._bound.get(key)
         if hit is not None and hit[0]() is character:
@@ -302,11 +317,11 @@ class BoundClip:
             if absent and missing == "error":
                 raise UnknownNameError("AU", [c.name for c in absent], au_map.keys,
                                        self._where(absent[0]) + f" (AU map of "
-                                       f"{character.name!r})")
+                                       f"{excerpt(character.name)})")
             if absent and missing == "warn":
                 where = "; ".join(f"{c.name} ({c.where or 'channel ' + repr(c.target)})"
                                   for c in absent)
-                warnings.warn(f"clip {clip.name!r}: the AU map of {character.name!r} has no "
+                warnings.warn(f"clip {excerpt(clip.name)}: the AU map of {excerpt(character.name)} has no "
                               f"entry for {where}; those channels move nothing (known: "
                               f"{', '.join(au_map.keys)})", ClipWarning, stacklevel=4)
             self._gains = au_map.matrix([c.name for c in au_ch], dofs, missing="ignore")
@@ -320,9 +335,9 @@ class BoundClip:
 
             if character.au_map is None:
                 first = (emo or preset_ch)[0]
-                raise ClipError(f"channel {first.target!r}: emotion channels need a character "
+                raise ClipError(f"channel {excerpt(first.target)}: emotion channels need a character "
                                 f"with an AU map (presets are AU combinations); "
-                                f"{character.name!r} has none", first.where)
+                                f"{excerpt(character.name)} has none", first.where)
             self._plane = EmotionPlane.for_character(character, method=clip.emotion_method)
             names = list(self._plane.names)
             unknown = [c for c in preset_ch if c.name not in names]
@@ -342,7 +357,7 @@ class BoundClip:
         if self.character.au_map is None:
             from facer.facs import no_au_map_error
 
-            raise ClipError(f"channel {first.target!r}: "
+            raise ClipError(f"channel {excerpt(first.target)}: "
                             f"{no_au_map_error(self.character, 'AU channels need')}", first.where)
         return self.character.au_map
 
@@ -362,7 +377,7 @@ class BoundClip:
             raise ShapeError(f"clip times: expected a scalar or (T,) array, got shape {t.shape}")
         t = t.reshape(-1)
         if not np.all(np.isfinite(t)):
-            raise NonFiniteError(f"clip {self.clip.name!r}: expected finite times")
+            raise NonFiniteError(f"clip {excerpt(self.clip.name)}: expected finite times")
         dofs = self.dofs
         v = self.channel_values(t)                               # (T, C)
         out = np.broadcast_to(dofs.defaults, (t.size, len(dofs))).copy()
@@ -379,5 +394,5 @@ class BoundClip:
             out += v[:, cols["au"]] @ self._gains
         if cols["dof"].size:
             out[:, self._dof_idx] += v[:, cols["dof"]] - self._dof_default
-        where = self.clip.source or f"clip {self.clip.name!r}"
+        where = self.clip.source or f"clip {excerpt(self.clip.name)}"
         return Pose(dofs.names, dofs.clamp(out, where=where))

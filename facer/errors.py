@@ -28,7 +28,24 @@ __all__ = [
     "NonFiniteError",
     "RenderError",
     "shape_error",
+    "excerpt",
 ]
+
+EXCERPT_CHARS = 60
+MAX_MESSAGE = 1000      # a FormatError's message is cut to about this length
+
+
+def excerpt(value: object, limit: int = EXCERPT_CHARS) -> str:
+    """``repr(value)`` cut to about ``limit`` characters (``'abc...' (1048576 characters)``):
+    what every message quotes of its input, so a huge input never makes a huge message."""
+    if isinstance(value, str) and len(value) > limit:
+        return f"{value[:limit]!r}... ({len(value)} characters)"
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    text = repr(value)
+    if len(text) > limit + 2:
+        return f"{text[:limit]}... ({len(text)} characters)"
+    return text
 
 
 class FacerError(Exception):
@@ -48,6 +65,8 @@ class FormatError(FacerError, ValueError):
     """A file (or a string given in place of one) does not follow its format.
 
     ``str(err)`` is ``"path:line:col: message"``, leaving out the parts that are unknown.
+    Messages quote their input through :func:`excerpt`; one longer than :data:`MAX_MESSAGE`
+    all the same is cut in the middle.
     """
 
     def __init__(
@@ -57,6 +76,7 @@ class FormatError(FacerError, ValueError):
         line: int | None = None,
         col: int | None = None,
     ) -> None:
+        message = _bounded(message)
         self.message = message
         self.path = None if path is None else str(path)
         self.line = line
@@ -78,9 +98,19 @@ def name_list(names: Iterable[str], limit: int = 6) -> str:
     return ", ".join(names[:limit]) + f", ... ({len(names)} in all)"
 
 
+def _bounded(message: str) -> str:
+    """``message`` cut in the middle when longer than :data:`MAX_MESSAGE` (a quote of input
+    that did not go through :func:`excerpt`): both ends kept."""
+    if len(message) <= MAX_MESSAGE:
+        return message
+    return (f"{message[:MAX_MESSAGE // 2]} ... ({len(message)} characters) ... "
+            f"{message[-MAX_MESSAGE // 4:]}")
+
+
 def _known_list(known: Iterable[str], limit: int = 40) -> str:
-    known = list(known)
-    shown = ", ".join(known[:limit])
+    known = [k if len(str(k)) <= EXCERPT_CHARS else f"{str(k)[:EXCERPT_CHARS]}..."
+             for k in known]
+    shown = ", ".join(map(str, known[:limit]))
     if len(known) > limit:
         shown += f", ... ({len(known) - limit} more)"
     return shown or "(none)"
@@ -106,11 +136,15 @@ class UnknownNameError(FacerError, ValueError):
         self.known = list(known)
         self.where = where
         hints = []
-        for name in self.unknown:
+        for name in self.unknown[:10]:
+            if not isinstance(name, str) or len(name) > 2 * EXCERPT_CHARS:
+                continue  # too long to be a misspelling (and difflib is quadratic)
             close = difflib.get_close_matches(name, self.known, n=3)
             if close:
-                hints.append(f"{name!r}: did you mean {', '.join(close)}?")
-        names = ", ".join(repr(u) for u in self.unknown)
+                hints.append(f"{excerpt(name)}: did you mean {', '.join(close)}?")
+        names = ", ".join(excerpt(u) for u in self.unknown[:10])
+        if len(self.unknown) > 10:
+            names += f", ... ({len(self.unknown) - 10} more)"
         plural = "s" if len(self.unknown) != 1 else ""
         msg = f"unknown {kind}{plural} {names}"
         if hints:
@@ -130,14 +164,21 @@ class ExpressionError(FacerError, ValueError):
 
     def __init__(self, message: str, expression: str, column: int | None = None,
                  where: str | None = None) -> None:
+        message = _bounded(message)
         self.message = message
         self.expression = expression
         self.column = column
         self.where = where
-        text = f"{message} in expression {expression!r}"
+        text = f"{message} in expression {excerpt(expression)}"
         if column is not None:
+            # a window of the expression around the column, so a long one stays one screen
+            lo = max(0, min(column - 1 - EXCERPT_CHARS // 2, len(expression) - EXCERPT_CHARS))
+            hi = lo + EXCERPT_CHARS
+            shown = ("..." if lo else "") + expression[lo:hi] + (
+                "..." if hi < len(expression) else "")
+            caret = column - 1 - lo + (3 if lo else 0)
             text += f" at column {column}"
-            text += "\n    " + expression + "\n    " + " " * (column - 1) + "^"
+            text += "\n    " + shown + "\n    " + " " * caret + "^"
         if where:
             text = f"{where}: {text}"
         super().__init__(text)

@@ -41,8 +41,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from facer.channel import Channel, ChannelKeyError
-from facer.clip import Clip, ClipChannel
-from facer.errors import FormatError
+from facer.clip import Clip, ClipChannel, ClipError
+from facer.errors import FormatError, excerpt
 from facer.io.cse169 import AnimData, CSE169Warning, joint_dof_names, parse_anim, read_skel
 from facer.io.text import read_text
 from facer.skeleton import AXES
@@ -105,16 +105,16 @@ def _joint_targets(data: AnimData, character: Character | None,
     if (len(data.channels) - 3) % 3 or len(data.channels) < 3:
         raise FormatError(f"expected 3 + 3·joints channels (root translation, then x, y, z per "
                           f"joint), got {len(data.channels)}", where,
-                          data.channels[-1].line if data.channels else None)
+                          data.channels[-1].line if data.channels else data.line)
     if character is not None:
         skeleton = character.skeleton
         if skeleton is None:
-            raise FormatError(f"an .anim drives joints; character {character.name!r} has no "
+            raise FormatError(f"an .anim drives joints; character {excerpt(character.name)} has no "
                               f"skeleton", where)
         if len(skeleton) != n_joints:
             raise FormatError(f"expected {3 + 3 * len(skeleton)} channels for the "
-                              f"{len(skeleton)} joints of {character.name!r}, got "
-                              f"{len(data.channels)} ({n_joints} joints)", where)
+                              f"{len(skeleton)} joints of {excerpt(character.name)}, got "
+                              f"{len(data.channels)} ({n_joints} joints)", where, data.line)
         by_axis = {binding: dof for dof, binding in character.rig.joint_bindings.items()}
         targets = []
         for j, joint in enumerate(skeleton.names):
@@ -123,15 +123,15 @@ def _joint_targets(data: AnimData, character: Character | None,
                 if dof is None:
                     ch = data.channels[3 + 3 * j + a]
                     raise FormatError(f"channel {3 + 3 * j + a} animates joint {j} "
-                                      f"({joint!r}) about {'xyz'[a]}, but no DOF of "
-                                      f"{character.name!r} drives that axis", where, ch.line)
+                                      f"({excerpt(joint)}) about {'xyz'[a]}, but no DOF of "
+                                      f"{excerpt(character.name)} drives that axis", where, ch.line)
                 targets.append(dof)
         return targets
     if joint_names is not None:
         if len(joint_names) != n_joints:
             raise FormatError(f"expected {3 + 3 * len(joint_names)} channels for the "
                               f"{len(joint_names)} joints of the skeleton, got "
-                              f"{len(data.channels)} ({n_joints} joints)", where)
+                              f"{len(data.channels)} ({n_joints} joints)", where, data.line)
         bases = joint_dof_names(joint_names)
     else:
         bases = [f"joint{j}" for j in range(n_joints)]
@@ -181,5 +181,10 @@ def anim_to_clip(data: AnimData, character: Character | None = None,
                       f"fixed); it is left out", CSE169Warning,
                       stacklevel=3)
     label = name if name is not None else (Path(data.path).stem if data.path else "anim")
-    return Clip(clip_channels, fps=fps, range=data.range, loop=False, name=label,
-                source=data.path)
+    try:
+        return Clip(clip_channels, fps=fps, range=data.range, loop=False, name=label,
+                    source=data.path)
+    except ClipError as err:            # the clip as a whole: its range, fps, frame count
+        if err.where is not None:
+            raise
+        raise FormatError(err.message, data.path, data.line) from None

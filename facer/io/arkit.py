@@ -23,12 +23,14 @@ playback approximations for AUs no ARKit shape expresses.
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from pathlib import Path
 
-from facer.errors import FormatError, UnknownNameError
+from facer.errors import FormatError, UnknownNameError, excerpt
+from facer.numbers import to_float
 from facer.tomlpos import read_toml
 
 __all__ = [
@@ -129,26 +131,31 @@ def presets_dir() -> Path:
 
 
 @lru_cache(maxsize=8)
-def _load_table(path: str) -> tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]]:
+def _load_table(path: str, size: int, mtime_ns: int
+                ) -> tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]]:
+    """The parsed table; cached by path, size and modification time (an edited file is
+    read again)."""
     data, pos = read_toml(path, "ARKit table")
 
     def gains_of(keypath: tuple[str, ...], entries: object) -> dict[str, float]:
         table = ".".join(keypath)
+        table = table if len(table) <= 60 else table[:60] + "..."
         if not isinstance(entries, dict):
             raise pos.error(f"expected a table [{table}] of AU = gain entries, got "
                             f"{type(entries).__name__}", keypath, value=True)
         gains = {}
         for au, gain in entries.items():
+            name = excerpt(au)[1:-1] if len(au) <= 60 else excerpt(au)
             if isinstance(gain, bool) or not isinstance(gain, (int, float)):
-                raise pos.error(f"[{table}] {au}: expected a number (gain), got {gain!r}",
-                                (*keypath, au), value=True)
-            gains[au] = float(gain)
+                raise pos.error(f"[{table}] {name}: expected a number (gain), got "
+                                f"{excerpt(gain)}", (*keypath, au), value=True)
+            gains[au] = to_float(gain, f"[{table}] {name}: gain", pos.at((*keypath, au), True))
         return gains
 
     table, approx = {}, {}
     for shape, entries in data.items():
         if not isinstance(entries, dict):
-            raise pos.error(f"expected a table [{shape}] of AU = gain entries, got "
+            raise pos.error(f"expected a table [{shape[:60]}] of AU = gain entries, got "
                             f"{type(entries).__name__}", (shape,), value=True)
         entries = dict(entries)
         extra = entries.pop("approximates", None)
@@ -168,10 +175,16 @@ def load_arkit_table(path: str | Path | None = None, approximations: bool = Fals
     By default the AUs each shape expresses directly (what captured shape weights measure);
     ``approximations=True`` adds each shape's ``approximates = {...}`` entries, the AUs no
     shape expresses that playback approximates (AU11, AU23, AU25, AU27, AU41, AU43). The result
-    is a fresh copy; the file is parsed once per process.
+    is a fresh copy; the file is parsed once per process while its size and modification
+    time stay the same.
     """
     path = presets_dir() / "au" / "arkit52.toml" if path is None else Path(path)
-    table, approx = _load_table(str(path))
+    try:
+        st = os.stat(path)
+        stamp = (st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = (-1, -1)                 # read_toml reports it
+    table, approx = _load_table(str(path), *stamp)
     out = {k: dict(v) for k, v in table.items()}
     if approximations:
         for shape, gains in approx.items():

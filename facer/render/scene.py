@@ -53,6 +53,7 @@ subsampling softens edges anyway), ``"ssaa"`` for stills, ``"fxaa"`` in between.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator, Sequence
 
 import numpy as np
@@ -123,6 +124,45 @@ def parse_size(spec: str | Sequence[int]) -> tuple[int, int]:
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
         raise FacerError(f"size: expected width and height in 16..8192, got {w}x{h}")
     return w, h
+
+
+#: Peak memory of one render, measured on the built-in face: a base plus bytes per output
+#: pixel (2x2 supersampling renders four times the pixels).
+RENDER_BASE_BYTES = 300 * 2**20
+RENDER_PIXEL_BYTES = {"none": 50, "fxaa": 50, "ssaa": 200}
+
+
+def render_memory(size: tuple[int, int], aa: str = "none") -> int:
+    """Estimated peak bytes of rendering at ``size`` (W, H) with anti-aliasing ``aa``."""
+    return RENDER_BASE_BYTES + size[0] * size[1] * RENDER_PIXEL_BYTES.get(aa, 200)
+
+
+def available_memory() -> int | None:
+    """Bytes the system can give without swapping (MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_render_memory(size: tuple[int, int], aa: str = "none") -> int:
+    """Refuse a render whose estimated peak (:func:`render_memory`) exceeds the memory
+    available now; returns the estimate."""
+    need = render_memory(size, aa)
+    have = available_memory()
+    if have is not None and need > have:
+        hint = " (or --aa fxaa: a quarter of the pixels)" if aa == "ssaa" else ""
+        raise FacerError(f"size {size[0]}x{size[1]} with --aa {aa}: rendering needs about "
+                         f"{need / 2**30:.1f} GiB, this machine has {have / 2**30:.1f} GiB "
+                         f"available; choose a smaller --size{hint}")
+    return need
 
 
 class _Part:
@@ -999,14 +1039,17 @@ def render_mesh(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray |
 
 
 class _ctrl_c_after_render:
-    """Hold Ctrl-C (SIGINT) while VTK renders and deliver it once the render is over.
+    """Hold Ctrl-C (SIGINT) and SIGTERM while VTK renders and deliver them once the render is
+    over.
 
     VTK calls the scene's Python observers from inside ``Render()``; a KeyboardInterrupt raised
     in one of them makes VTK end the process on the spot ("Caught a Ctrl-C within python,
     exiting program"), so no ``with`` block gets to remove a temporary video or stop ffmpeg.
-    While the render runs, a SIGINT is only noted; afterwards the previous handler gets it
-    (Python's default raises KeyboardInterrupt here, outside VTK). Only the main thread can
-    hold signals; elsewhere this does nothing (Python delivers signals to the main thread).
+    While the render runs, a signal is only noted; afterwards the previous handler gets it
+    (Python's default raises KeyboardInterrupt here, outside VTK; the command line raises its
+    own exception for SIGTERM). Only signals with a Python handler are held. Only the main
+    thread can hold signals; elsewhere this does nothing (Python delivers signals to the main
+    thread).
     """
 
     __slots__ = ("previous", "pending")
@@ -1015,25 +1058,27 @@ class _ctrl_c_after_render:
         import signal
         import threading
 
-        self.previous = self.pending = None
+        self.previous, self.pending = {}, []
         if threading.current_thread() is threading.main_thread():
-            handler = signal.getsignal(signal.SIGINT)
-            if callable(handler):  # SIG_IGN / SIG_DFL / None: nothing Python would raise
-                self.previous = handler
-                signal.signal(signal.SIGINT, self._note)
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                handler = signal.getsignal(sig)
+                if callable(handler):  # SIG_IGN / SIG_DFL / None: nothing Python would raise
+                    self.previous[sig] = handler
+                    signal.signal(sig, self._note)
         return self
 
     def _note(self, signum, frame) -> None:
-        self.pending = (signum, frame)
+        self.pending.append((signum, frame))
 
     def __exit__(self, *exc) -> None:
-        if self.previous is None:
+        if not self.previous:
             return
         import signal
 
-        signal.signal(signal.SIGINT, self.previous)
-        if self.pending is not None:
-            self.previous(*self.pending)
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        for signum, frame in self.pending[:1]:
+            self.previous[signum](signum, frame)
 
 
 def _blend_setter(scene: Scene, blend: bool):
