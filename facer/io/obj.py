@@ -306,8 +306,9 @@ def parse_obj(text: str, path: PathArg | None = None, _fast: bool = True) -> Obj
         if (len(fast["v"]), len(fast["vt"]), len(fast["vn"])) != tuple(counts) or v or vt or vn:
             return parse_obj(text, path, _fast=False)   # a line numpy did not see alike
         v, vt, vn = fast["v"], fast["vt"], fast["vn"]
-    if not counts[0]:
-        raise FormatError("expected 'v' lines, got none (empty or not an OBJ file)", path)
+    if not counts[0]:  # located at the end of the text, where a 'v' line was still awaited
+        raise FormatError("expected 'v' lines, got none (empty or not an OBJ file)", path,
+                          text.count("\n") + 1)
     points = np.array(v, dtype=np.float64).reshape(-1, 3)
     n = len(points)
     faces = len(f_line)

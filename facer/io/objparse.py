@@ -109,8 +109,9 @@ def read_obj_points(path: PathArg, line_parser=None):
         points, vn = line_parser(path)
     elif not len(vn):
         vn = None
-    if not len(points):
-        raise FormatError("expected 'v' lines, got none (empty or not an OBJ file)", path)
+    if not len(points):  # located at the end of the file, where a 'v' line was still awaited
+        raise FormatError("expected 'v' lines, got none (empty or not an OBJ file)", path,
+                          data.count(b"\n") + 1)
     normals = None
     if vn is not None and len(vn) == len(points) and not _CORNER_NORMAL_RE.search(tail):
         normals = vn

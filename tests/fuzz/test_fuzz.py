@@ -19,14 +19,6 @@ import harness  # noqa: E402
 
 MUTANTS = 200
 
-# Readers whose known escapes are fixed in their own rewrite; strict, so the marker must go
-# once they pass.
-KNOWN = {
-    "obj": "OBJ reader: a face index >= 2**64 (OverflowError), 'no v lines' without a line, "
-           "huge coordinates (numpy overflow warnings)",
-    "gltf": "glTF reader: deeply nested JSON (RecursionError), JSON integers past 4300 digits "
-            "(ValueError), a numpy invalid-cast warning",
-}
 
 
 @pytest.fixture(scope="module")
@@ -42,9 +34,7 @@ def reports(seeds):
     return harness.run_readers(seeds, MUTANTS)
 
 
-@pytest.mark.parametrize("reader", [
-    pytest.param(r, marks=pytest.mark.xfail(strict=True, reason=KNOWN[r])) if r in KNOWN else r
-    for r in harness.READERS])
+@pytest.mark.parametrize("reader", harness.READERS)
 def test_reader_survives_mutants(reader, reports):
     report = reports[reader]
     assert report.mutants == MUTANTS

@@ -387,7 +387,8 @@ class GltfFile:
                                        ncomp, dtype, f"{where}.sparse.values", packed=True)
             values[idx] = vals
         if np.issubdtype(dtype, np.floating):
-            out = values.astype(np.float64)
+            with np.errstate(invalid="ignore"):  # NaN payloads: refused just below
+                out = values.astype(np.float64)
             if not np.isfinite(out).all():
                 raise self.error(f"{where}: expected finite numbers, got NaN or inf")
             return out
