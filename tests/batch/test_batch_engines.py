@@ -28,7 +28,6 @@ def test_process_pool_matches_in_process(tiny_sweep, reference, tmp_path):
 
 
 def test_dask_local_cluster_gather_matches_local(tiny_sweep, reference, tmp_path):
-    pytest.importorskip("dask.distributed", reason="the dask extra is not installed")
     from facer.batch.run import run_batch
 
     out = tmp_path / "dask"

@@ -13,7 +13,6 @@ from gltf_consumers import assert_valid  # noqa: E402
 from test_gltf import good_doc, write  # noqa: E402
 from test_gltf_consumers import skinned_doc  # noqa: E402
 
-from facer import testrig  # noqa: E402
 from facer.cli import main  # noqa: E402
 
 CLIP = """\
@@ -26,14 +25,6 @@ keys = [[0.0, 0.0], [0.5, 0.3], [0.9, 0.0]]
 target = "smile"
 keys = [[0.0, 0.0], [0.9, 1.0]]
 """
-
-
-@pytest.fixture
-def rig_face(monkeypatch):
-    rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face",
-                        lambda path=None, neutral=None, identity=None: rig)
-    return rig
 
 
 @pytest.fixture

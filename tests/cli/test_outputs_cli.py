@@ -13,16 +13,8 @@ import time
 
 import pytest
 
-from facer import testrig
 from facer.cli import main
 from facer.io.atomic import atomic_write_bytes, remove_stale_parts
-
-
-@pytest.fixture
-def rig_face(monkeypatch):
-    rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None: rig)
-    return rig
 
 
 def one_line_error(capsys, *fragments):
@@ -123,7 +115,7 @@ PLAYER = textwrap.dedent("""
     from facer import testrig
     import facer.io.faces
     rig = testrig.test_rig(16)
-    facer.io.faces.load_face = lambda path=None: rig
+    facer.io.faces.load_face = lambda path=None, neutral=None, identity=None: rig
     from facer.cli import main
     sys.exit(main(sys.argv[1:]))
 """)

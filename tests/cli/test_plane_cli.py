@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from facer import testrig
 from facer.cli import main
 from facer.cli.plane import BG, MARK, compose_sheet, grid_points
 from facer.errors import FormatError, ShapeError
@@ -62,14 +61,6 @@ def test_compose_sheet_refuses_wrong_tiles():
         compose_sheet(np.zeros((4, 32, 32, 3), np.uint8), 3, {})
     with pytest.raises(ShapeError):
         compose_sheet(np.zeros((9, 32, 32, 3), np.float32), 3, {})
-
-
-@pytest.fixture
-def rig_face(monkeypatch):
-    rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face",
-                        lambda path=None, neutral=None, identity=None: rig)
-    return rig
 
 
 @pytest.mark.render

@@ -5,21 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from facer import testrig
 from facer.cli import main
 
 HEADER = ("frame, face_id, timestamp, confidence, success, gaze_angle_x, gaze_angle_y, "
           "pose_Tx, pose_Ty, pose_Tz, pose_Rx, pose_Ry, pose_Rz, AU01_r, AU12_r")
 ROWS = ["1, 0, 0.000, 0.98, 1, 0.3, 0.0, 0, 0, 500, 0.0, -0.4, 0.0, 0.0, 0.0",
         "2, 0, 0.100, 0.98, 1, 0.3, 0.0, 40, 0, 500, 0.0, -0.4, 0.0, 0.0, 0.0"]
-
-
-@pytest.fixture
-def rig_face(monkeypatch):
-    rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face",
-                        lambda path=None, neutral=None, identity=None: rig)
-    return rig
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 
 from facer.cli import main
-from facer import testrig
 
 CLIP = """\
 name = "nod"
@@ -17,14 +16,6 @@ keys = [[0.0, 0.0], [0.5, 0.3], [0.9, 0.0]]
 target = "smile"
 keys = [[0.0, 0.0], [0.9, 1.0]]
 """
-
-
-@pytest.fixture
-def rig_face(monkeypatch):
-    rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face",
-                        lambda path=None, neutral=None, identity=None: rig)
-    return rig
 
 
 @pytest.fixture

@@ -8,16 +8,6 @@ import pytest
 from facer.cli import main
 from facer.cli.render import parse_pose
 from facer.errors import FormatError
-from facer import testrig
-
-
-@pytest.fixture
-def rig_face(monkeypatch):
-    """Make ``--face``/the built-in face the small test rig (fast to build and render)."""
-    rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face",
-                        lambda path=None, neutral=None, identity=None: rig)
-    return rig
 
 
 def test_parse_pose():

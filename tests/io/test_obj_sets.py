@@ -135,7 +135,6 @@ def test_parts_and_transparent_layers(tmp_path):
 
 
 def test_the_renderer_draws_those_layers_see_through(tmp_path):
-    pytest.importorskip("pyvista")
     from facer.render.shading import material_for
 
     face = load_obj_set(ict_like(tmp_path / "ict", n_identity=0))

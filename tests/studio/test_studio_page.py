@@ -21,14 +21,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("trame", reason="the studio extra is not installed: pip install "
-                    "'facer[studio]'")
-playwright = pytest.importorskip("playwright.sync_api",
-                                 reason="playwright is not installed: pip install playwright")
+# `make test` installs all of these (the studio extra, playwright, Debian's chromium): a missing
+# one is a failure that says how to install it, never a silent skip.
+try:
+    import trame  # noqa: F401
+    from playwright import sync_api as _sync_api
+except ImportError as err:
+    pytest.fail(f"the studio tests need the studio extra and playwright ({err}): "
+                f"pip install -e '.[test,studio]' (make install does)", pytrace=False)
+playwright = _sync_api
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 if CHROMIUM is None:
-    pytest.skip("no chromium browser (make browser, or apt-get install chromium)",
-                allow_module_level=True)
+    pytest.fail("the studio tests need a chromium browser: make browser (or apt-get install "
+                "chromium)", pytrace=False)
 
 pytestmark = pytest.mark.render
 
