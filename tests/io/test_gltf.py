@@ -228,7 +228,7 @@ def sampler_doc(interp, times, output, n_targets=2):
     doc.json["animations"] = [{"name": "talk", "samplers": [
         {"input": inp, "output": out, "interpolation": interp}],
         "channels": [{"sampler": 0, "target": {"node": node, "path": "weights"}},
-                     {"sampler": 0, "target": {"node": node, "path": "translation"}}]}]
+                     {"sampler": 0, "target": {"node": node, "path": "scale"}}]}]
     return doc
 
 
@@ -238,7 +238,7 @@ def test_animation_step_linear_cubicspline(tmp_path):
     face = read_gltf(write(tmp_path, sampler_doc("LINEAR", [0, 1], [0, 1, 1, 0.5])))
     anim = face.animations[0]
     assert anim.name == "talk" and anim.interpolation == "LINEAR"
-    assert any("translation" in s for s in face.skipped)
+    assert any("scale of node" in s for s in face.skipped)
     np.testing.assert_allclose(anim.channels["mouthSmileLeft"].evaluate(t), [0, 0, .25, .5, 1, 1])
     np.testing.assert_allclose(anim.channels["jawOpen"].evaluate(t), [1, 1, .875, .75, .5, .5])
     # STEP

@@ -128,10 +128,13 @@ def _trs(t=(0, 0, 0), q=(0, 0, 0, 1), s=1.0):
     return m
 
 
-def skinned_doc(translation_channel=False):
+def skinned_doc(translation_channel=False, scale_channel=False):
     """A Mixamo-like file: a scaled, rotated armature node above two joints; a skinned strip
     bound in a pose other than the rest pose; an unskinned hand under the second joint; a
-    morph target; rotation and weights animations."""
+    morph target; rotation and weights animations. ``translation_channel``: the elbow's
+    translation keyed in "wave" (LINEAR), and a second animation "slide" translating the
+    shoulder (CUBICSPLINE, below the scaled, rotated armature) and the elbow (LINEAR).
+    ``scale_channel``: the elbow's scale keyed in "wave" (facer does not play it)."""
     doc = Doc()
     xs = np.linspace(0, 2, 9)
     pts = np.array([[x, y, 0] for x in xs for y in (0.0, 0.2)], np.float32)
@@ -189,11 +192,28 @@ def skinned_doc(translation_channel=False):
         "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}},
                      {"sampler": 1, "target": {"node": 1, "path": "rotation"}},
                      {"sampler": 2, "target": {"node": 4, "path": "weights"}}]}]
+    wave = doc.json["animations"][0]
     if translation_channel:
-        t_out = doc.acc(np.zeros((4, 3), np.float32), "VEC3")
-        doc.json["animations"][0]["samplers"].append({"input": inp, "output": t_out})
-        doc.json["animations"][0]["channels"].append(
-            {"sampler": 3, "target": {"node": 2, "path": "translation"}})
+        elbow = np.array([[1, 0, 0], [1.2, 0.1, 0], [0.9, -0.2, 0.1], [1, 0, 0.3]], np.float32)
+        wave["samplers"].append({"input": inp, "output": doc.acc(elbow, "VEC3")})
+        wave["channels"].append({"sampler": len(wave["samplers"]) - 1,
+                                 "target": {"node": 2, "path": "translation"}})
+        # per key: in-tangent, value, out-tangent (metres per second)
+        shoulder = np.array([[[0, 0, 0], [0, 1, 0], [0.4, 0, 0]],
+                             [[0.2, 0.3, 0], [0.3, 1.2, -0.1], [0.1, -0.2, 0.5]],
+                             [[0, 0, 0], [-0.2, 0.8, 0.2], [0, 0, 0]]], np.float32)
+        t3 = doc.acc(np.array([0, 0.6, 1.4], np.float32).reshape(-1, 1), "SCALAR", bounds=True)
+        doc.json["animations"].append({"name": "slide", "samplers": [
+            {"input": t3, "output": doc.acc(shoulder.reshape(-1, 3), "VEC3"),
+             "interpolation": "CUBICSPLINE"},
+            {"input": t3, "output": doc.acc(elbow[:3] * [1, -1, 1], "VEC3")}],
+            "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}},
+                         {"sampler": 1, "target": {"node": 2, "path": "translation"}}]})
+    if scale_channel:
+        grow = np.array([[1, 1, 1], [1.1, 1.1, 1.1], [1, 1, 1], [1, 1, 1]], np.float32)
+        wave["samplers"].append({"input": inp, "output": doc.acc(grow, "VEC3")})
+        wave["channels"].append({"sampler": len(wave["samplers"]) - 1,
+                                 "target": {"node": 2, "path": "scale"}})
     return doc
 
 
@@ -220,11 +240,43 @@ def test_skinned_file_sits_and_moves_where_threejs_puts_it(tmp_path):
     np.testing.assert_allclose(rz, [0, 0.8, 1.6, 2.6], atol=1e-5)
 
 
-def test_translation_channels_are_reported_not_used(tmp_path):
+def test_node_translations_play_as_joint_translation_dofs_as_threejs_plays_them(tmp_path):
     path = write(tmp_path, skinned_doc(translation_channel=True), "arm.glb")
+    assert_valid(path)
+    face = load_gltf(path)
+    g = read_gltf(path)
+    assert not [s for s in g.skipped if "translation" in s], g.skipped
+    wave, slide = g.animations
+    assert {"elbow.tx", "elbow.ty", "elbow.tz", "elbow.rz"} <= set(wave.channels)
+    assert set(slide.channels) == {f"{j}.t{a}" for j in ("shoulder", "elbow") for a in "xyz"}
+    assert not wave.unused and not slide.unused
+    # the joints' translation DOFs: unbounded, bound to the joints' translation axes
+    for dof in ("shoulder.tx", "elbow.ty"):
+        d = face.dofs[dof]
+        assert (d.min, d.max, d.default, d.kind) == (-math.inf, math.inf, 0.0, "joint")
+    assert face.rig.joint_bindings["elbow.tz"] == ("elbow", 5)
+    # the elbow's keys are offsets from its rest translation, scaled by the armature's 0.5
+    np.testing.assert_allclose(wave.channels["elbow.tx"].values,
+                               np.array([0, 0.2, -0.1, 0]) * 0.5 * CM, atol=1e-5)
+    # wave: compared at its keys (between them rotations slerp in three.js); slide has only
+    # translations and weights, so three.js and facer agree between keys too (CUBICSPLINE)
+    for anim, times in ((wave, [0, 0.5, 1.0, 1.5]), (slide, [0, 0.2, 0.6, 0.95, 1.2, 1.4])):
+        clip = anim.to_clip(fps=10)
+        ours = face.evaluate(clip.evaluate(np.array(times), face)).points
+        theirs = three_frames(path, anim.name, times)
+        for i, t in enumerate(times):
+            three = np.concatenate([m["positions"] for m in theirs[i]]) * CM
+            err = np.abs(three - ours[i]).max()
+            assert err < TOL_CM, (anim.name, t, err)
+        moved = np.abs(ours - face.evaluate().points[0]).max()
+        assert moved > 5.0, (anim.name, moved)       # the translations move it by centimetres
+
+
+def test_scale_channels_are_reported_not_used(tmp_path):
+    path = write(tmp_path, skinned_doc(scale_channel=True), "arm.glb")
     face = read_gltf(path)
-    notes = [s for s in face.skipped if "translation" in s]
-    assert notes and "elbow" in notes[0] and "rotation DOFs only" in notes[0], face.skipped
+    notes = [s for s in face.skipped if "scale" in s]
+    assert notes and "elbow" in notes[0] and "no scale" in notes[0], face.skipped
     assert face.animations[0].unused
 
 

@@ -6,7 +6,8 @@ morph targets, in order); ``inbetweens`` ``[{target, weight, shape}]`` and ``com
 ``[{name, drivers, mode}]`` (their shapes are glTF targets of those names); ``channels``
 ``{channel: attribute}`` (``wrinkle: _WRINKLE``); ``parts``; ``landmarks`` ``{name: vertex}``;
 ``materials`` (``Mesh.materials`` JSON can carry); ``au_map`` ``{name, description, entries}``;
-``joints`` ``[{name, limits: [[min|null, max|null] x 3]}]``; ``name``, ``unit``, ``generator``.
+``joints`` ``[{name, limits: [[min|null, max|null] x 3], translation_limits: (the same, in
+centimetres)}]``; ``name``, ``unit``, ``generator``.
 """
 
 from __future__ import annotations
@@ -28,5 +29,5 @@ EXTRAS = {
     "channels": {"*": "string"}, "parts": ["string"], "landmarks": {"*": "index"},
     "materials": {"*": {"*": "any"}},
     "au_map": {"name": "string", "description": "string", "entries!": {"*": {"*": "number"}}},
-    "joints": [{"name!": "string", "limits!": [["any"]]}],
+    "joints": [{"name!": "string", "limits!": [["any"]], "translation_limits": [["any"]]}],
 }

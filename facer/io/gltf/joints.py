@@ -1,7 +1,11 @@
 """Skeletons from glTF node hierarchies: which nodes become facer joints, their rest pose, the
-skins' inverse binds in centimetres, and rotations as continuous Euler angles.
+skins' inverse binds in centimetres, rotations as continuous Euler angles, and node
+translations as the joints' translation DOFs.
 
-facer joints are rigid (``L = T(offset) · Rz · Ry · Rx``). A glTF joint's world matrix may carry
+facer joints are rigid (``L = T(offset + t) · Rz · Ry · Rx``). A node's glTF translation ``v``
+(metres, in its parent node's space) is the joint translation ``t = A (v - v_rest)`` in
+centimetres, ``A`` (3, 3) = 100 times the parent node's world linear part seen from the parent
+joint's rigid frame (its scale, and for a root joint the rotation of the nodes above it). A glTF joint's world matrix may carry
 a uniform scale (an armature node scaled 0.01, say): that scale goes into the inverse bind
 matrices instead, ``F_j · S(U s_j) = U · W_j`` with ``F_j`` the rigid part in centimetres, so
 skinning gives what a glTF consumer shows. Non-uniform or negative scale in the hierarchy has no
@@ -98,11 +102,20 @@ class _Rig:
     scale: list[float]                     # uniform scale of the glTF world
     prefix: list[np.ndarray]               # (3, 3): facer local rotation = prefix · node rotation
     binds: list[np.ndarray | None]         # (4, 4) inverse binds, None until set
+    tmap: list[np.ndarray]                 # (3, 3): facer translation (cm) = tmap · glTF (m)
+    rest_v: list[np.ndarray]               # (3,) the node's rest translation (glTF metres)
+    translated: set[int]                   # facer joints whose node translation is animated
 
 
-def build_rig(f: GltfFile, scene, candidates: set[int], instances, unused: list[str]):
+def _linear(world: np.ndarray | None) -> np.ndarray:
+    return np.eye(3) if world is None else world[:3, :3]
+
+
+def build_rig(f: GltfFile, scene, candidates: set[int], instances, unused: list[str],
+              translated: set[int] = frozenset()):
     """A :class:`_Rig` over ``candidates`` and their ancestors, or None (with the reason in
-    ``unused``) when the file's node hierarchy has no rigid form."""
+    ``unused``) when the file's node hierarchy has no rigid form. ``translated``: nodes whose
+    translation is animated (their joints get translation DOFs)."""
     world = {i: w for i, w, _ in scene}
     parent = {i: p for i, _, p in scene}
     joints = set()
@@ -134,7 +147,7 @@ def build_rig(f: GltfFile, scene, candidates: set[int], instances, unused: list[
     needs_root = len(roots) > 1 or any(
         f.doc.nodes[i].skin is None and joint_of(i) is None for i in instances)
     names = _joint_names(f, order)
-    out = _Rig([], {}, [], [], [], [], [], [])
+    out = _Rig([], {}, [], [], [], [], [], [], [], [], set())
     if needs_root:
         root_name = "scene"
         while root_name in names.values():
@@ -146,6 +159,8 @@ def build_rig(f: GltfFile, scene, candidates: set[int], instances, unused: list[
         out.scale.append(1.0)
         out.prefix.append(np.eye(3))
         out.binds.append(np.eye(4))
+        out.tmap.append(UNITS_PER_METRE * np.eye(3))
+        out.rest_v.append(np.zeros(3))
     for i in order:
         out.index[i] = len(out.nodes)
         out.nodes.append(i)
@@ -163,6 +178,15 @@ def build_rig(f: GltfFile, scene, candidates: set[int], instances, unused: list[
         out.rigid.append(rigid[i])
         out.scale.append(scale[i])
         out.binds.append(None)
+        # the node's translation moves it in its parent node's space; facer's in the parent
+        # joint's rigid frame (the identity above a root joint)
+        above = world[p] if p is not None else None
+        frame = rigid[p][:3, :3] if p in joints else np.eye(3)
+        out.tmap.append(UNITS_PER_METRE * frame.T @ _linear(above))
+        local = world[i] if above is None else np.linalg.solve(above, world[i])
+        out.rest_v.append(local[:3, 3].copy())
+        if i in translated:
+            out.translated.add(out.index[i])
     return out
 
 
@@ -176,7 +200,10 @@ def skeleton_of(rig: _Rig):
         local = rig.rigid[j] if p < 0 else np.linalg.inv(rig.rigid[p]) @ rig.rigid[j]
         angles = euler_continuous(local[None, :3, :3])[0]
         pose.append(angles)
-        joints.append(Joint(name, p, local[:3, 3], pose=angles))
+        free = None
+        if j in rig.translated:  # an animated node translation: every axis free, unbounded
+            free = np.array([[-np.inf, np.inf]] * 3)
+        joints.append(Joint(name, p, local[:3, 3], pose=angles, translation_limits=free))
     return Skeleton(joints)
 
 

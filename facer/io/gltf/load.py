@@ -27,8 +27,9 @@ def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=Non
     groups, expressions), in-betweens and correctives, per-vertex channels, AU map, landmarks,
     skeleton limits and materials. Any other file: one morph DOF per target (named as the
     target; default the file's default weight; range ``[min(0, default), max(1, default)]``),
-    the skeleton's joint DOFs ``<joint>.rx|ry|rz`` (unlimited, default the rest pose), and an
-    AU map when the targets carry ARKit names (:func:`facer.io.arkit.arkit_au_entries`).
+    the skeleton's joint DOFs ``<joint>.rx|ry|rz`` (unlimited, default the rest pose) and
+    ``<joint>.tx|ty|tz`` (centimetres added to the rest offset, unlimited, default 0) for the root
+    joint and every joint whose node translation is animated, and an AU map when the targets carry ARKit names (:func:`facer.io.arkit.arkit_au_entries`).
     ``face``: an already read :class:`GltfFace` of ``path``.
     """
     from facer.character import Character, Mesh
@@ -58,10 +59,13 @@ def load_gltf(path: PathArg, name: str | None = None, tol: float = 0.0, face=Non
             for t, w in zip(face.targets, face.default_weights)]
     joints = {}
     if skeleton is not None:
-        dofs.extend(skeleton.dofs())
-        for joint in skeleton.names:
-            for a, axis in enumerate(("rx", "ry", "rz")):
-                joints[f"{joint}.{axis}"] = (joint, a)
+        from facer.skeleton import AXES, TRANSLATION_AXES
+
+        axes = {axis: a for a, axis in enumerate(AXES + TRANSLATION_AXES)}
+        for dof in skeleton.dofs():
+            joint, _, axis = dof.name.rpartition(".")
+            dofs.append(dof)
+            joints[dof.name] = (joint, axes[axis])
     rig = Rig(DOFSet(dofs), morph_bindings={t.name: t.name for t in face.targets},
               joint_bindings=joints)
     entries = arkit_au_entries(face.target_names)
@@ -111,12 +115,16 @@ def _load_facer(path, face: GltfFace, name: str | None):
         morphs = MorphSet(face.points, face.normals, targets, base_channels, inbetweens, combos)
         skeleton, skin = face.skeleton, face.skin
         if skeleton is not None and "joints" in x:
-            limits = {j["name"]: np.array([[-np.inf if a is None else a,
-                                            np.inf if b is None else b]
-                                           for a, b in j["limits"]], dtype=np.float64)
-                      for j in x["joints"]}
+            def ranges(pairs):
+                return np.array([[-np.inf if a is None else a, np.inf if b is None else b]
+                                 for a, b in pairs], dtype=np.float64)
+
+            limits = {j["name"]: ranges(j["limits"]) for j in x["joints"]}
+            moves = {j["name"]: ranges(j["translation_limits"]) for j in x["joints"]
+                     if "translation_limits" in j}
             skeleton = Skeleton([Joint(j.name, j.parent, j.offset,
-                                       limits.get(j.name, j.limits), j.pose)
+                                       limits.get(j.name, j.limits), j.pose,
+                                       moves.get(j.name, j.translation_limits))
                                  for j in skeleton.joints])
         # Rig.to_dict leaves out an empty expression list, which from_dict wants as a list
         rig = Rig.from_dict({"expressions": [], **x["rig"]}, where)

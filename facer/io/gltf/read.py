@@ -243,12 +243,15 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
             if j not in world:
                 raise f.error(f"skins[{s}].joints[{k}]: node {j} is not in the scene")
             candidates.add(j)
+    translated: set[int] = set()
     for a in raw.get("animations") or []:
         for ch in a.get("channels", []):
             t = ch.get("target", {})
-            if t.get("path") == "rotation" and t.get("node") in world:
+            if t.get("path") in ("rotation", "translation") and t.get("node") in world:
                 candidates.add(t["node"])
-    rig = build_rig(f, scene, candidates, instances, unused) if candidates else None
+                if t["path"] == "translation":
+                    translated.add(t["node"])
+    rig = build_rig(f, scene, candidates, instances, unused, translated) if candidates else None
     skin_ok = bind_skins(f, rig, skins, used_skins, bool(candidates), unused)
 
     # -- meshes ------------------------------------------------------------------------------

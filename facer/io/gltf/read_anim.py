@@ -1,8 +1,11 @@
-"""glTF animations read as facer channels: ``weights`` of morph targets, and node
-``rotation`` keys as the joints' Euler DOFs ``<joint>.rx|ry|rz`` (continuous, no flips).
+"""glTF animations read as facer channels: ``weights`` of morph targets, node ``rotation``
+keys as the joints' Euler DOFs ``<joint>.rx|ry|rz`` (continuous, no flips), and node
+``translation`` keys as the joints' translation DOFs ``<joint>.tx|ty|tz``: centimetres added to
+the joint's rest offset, ``t = A (v - v_rest)`` (:mod:`facer.io.gltf.joints`), with the file's
+interpolation kept (``STEP``, ``LINEAR``, ``CUBICSPLINE`` with its tangents: the map is linear).
 
-Node ``translation`` and ``scale`` channels are not played (facer joints have rotation DOFs
-only): each is listed, with the reason, in the animation's ``unused`` and the file's ``skipped``.
+Node ``scale`` channels are not played (facer joints have no scale): each is listed, with the
+reason, in the animation's ``unused`` and the file's ``skipped``.
 """
 
 from __future__ import annotations
@@ -44,8 +47,10 @@ def _sampler(f: GltfFile, anim, a_index: int, ch, where: str, width: int, what: 
     per_key = 3 * width if interp == "CUBICSPLINE" else width
     if values.size != k * per_key:
         three = " x 3 (in-tangent, value, out-tangent)" if interp == "CUBICSPLINE" else ""
-        raise f.error(f"{swhere}.output: expected {k * per_key // (4 if width == 4 else 1)} "
-                      f"{what} ({k} keys{f' x {width} targets' if width != 4 else ''}{three}), "
+        vector = what.startswith("VEC")           # VEC3 / VEC4: one element per key
+        count = k * per_key // (width if vector else 1)
+        targets = "" if vector else f" x {width} targets"
+        raise f.error(f"{swhere}.output: expected {count} {what} ({k} keys{targets}{three}), "
                       f"got {values.shape[0]} x {values.shape[1]}")
     values = values.reshape(-1).astype(np.float64)
     if interp == "CUBICSPLINE":
@@ -142,9 +147,26 @@ def read_animations(f: GltfFile, mesh_names, instances, rig, extras, unused: lis
                     channels[dof] = Channel.from_arrays(times, angles[:, a], rule, rule,
                                                         "constant", name=dof)
             elif path == "translation":
-                # joint translation DOFs would take these keys: <joint>.tx|ty|tz
-                notes.append(f"{where}: translation of node {node_name!r}: facer joints have "
-                             "rotation DOFs only")
+                if rig is None or node not in rig.index:
+                    notes.append(f"{where}: translation of node {node_name!r}, which facer "
+                                 "did not make a joint (no skeleton could be built)")
+                    continue
+                j = rig.index[node]
+                interp, times, vals, t_in, t_out = _sampler(f, anim, a_index, ch, where, 3,
+                                                            "VEC3 translations")
+                kinds.add(interp)
+                a_map = rig.tmap[j]
+                moved = (vals - rig.rest_v[j]) @ a_map.T          # (K, 3) centimetres
+                if interp == "CUBICSPLINE":                       # tangents: per second
+                    t_in, t_out = t_in @ a_map.T, t_out @ a_map.T
+                rule = "step" if interp == "STEP" else "linear"
+                for a, axis in enumerate(("tx", "ty", "tz")):
+                    dof = f"{rig.names[j]}.{axis}"
+                    s_in = s_out = rule
+                    if interp == "CUBICSPLINE":
+                        s_in, s_out = t_in[:, a], t_out[:, a]
+                    channels[dof] = Channel.from_arrays(times, moved[:, a], s_in, s_out,
+                                                        "constant", name=dof)
             elif path == "scale":
                 notes.append(f"{where}: scale of node {node_name!r}: facer joints have no "
                              "scale")

@@ -31,8 +31,9 @@
   fps``, the last time included; ``fps`` overrides) through the whole rig, and every channel
   shares that one time base: ``weights`` of the mesh node are the *effective* weights of every
   written target (in-betweens' hat functions, combination products: the activations facer
-  computes), joint rotations are unit quaternions made continuous (no sign flips between keys);
-  all ``LINEAR``. The glTF mesh at every sample time is facer's frame at that time (to float32
+  computes), joint rotations are unit quaternions made continuous (no sign flips between keys),
+  joints whose translation DOFs (``<joint>.tx|ty|tz``) move get node ``translation`` keys
+  ``(offset + t) * 0.01``; all ``LINEAR``. The glTF mesh at every sample time is facer's frame at that time (to float32
   rounding). :class:`~facer.io.gltf.animation.WeightsAnimation` curves of morph targets on a
   face with no in-betweens or correctives are written exactly instead (``CUBICSPLINE``, ``LINEAR``
   or ``STEP`` on the union of their key times);
@@ -246,8 +247,11 @@ def _rig_extras(character, channel_attrs: dict[str, str]) -> dict:
         extras["identity"] = {"name": identity.name, "values": dict(identity.values)}
     if character.skeleton is not None:
         sk = character.skeleton
-        extras["joints"] = [{"name": n, "limits": [[_finite_or_none(a), _finite_or_none(b)]
-                                                   for a, b in sk.limits[j]]}
+        def ranges(limits):
+            return [[_finite_or_none(a), _finite_or_none(b)] for a, b in limits]
+
+        extras["joints"] = [{"name": n, "limits": ranges(sk.limits[j]),
+                             "translation_limits": ranges(sk.translation_limits[j])}
                             for j, n in enumerate(sk.names)]
     return extras
 
@@ -492,15 +496,23 @@ def write_glb(path: PathArg, character, animations: Iterable = (), *, fps: float
             channels.append({"sampler": 0, "target": {"node": 0, "path": "weights"}})
         if skeleton is not None:
             angles = character.rig.joint_angles(resolved, skeleton.names, base=skeleton.pose)
+            moves = character.rig.joint_translations(resolved, skeleton.names)
             for j in range(len(skeleton)):
-                if np.array_equal(angles[:, j], np.broadcast_to(rest_angles[j], angles[:, j].shape)):
-                    continue
-                q = _quaternions(angles[:, j]).astype(np.float32)
-                q /= np.linalg.norm(q, axis=1, keepdims=True)
-                out = b.accessor(q, "VEC4", 5126)
-                samplers.append({"input": inp, "output": out, "interpolation": "LINEAR"})
-                channels.append({"sampler": len(samplers) - 1,
-                                 "target": {"node": first + j, "path": "rotation"}})
+                if not np.array_equal(angles[:, j],
+                                      np.broadcast_to(rest_angles[j], angles[:, j].shape)):
+                    q = _quaternions(angles[:, j]).astype(np.float32)
+                    q /= np.linalg.norm(q, axis=1, keepdims=True)
+                    out = b.accessor(q, "VEC4", 5126)
+                    samplers.append({"input": inp, "output": out, "interpolation": "LINEAR"})
+                    channels.append({"sampler": len(samplers) - 1,
+                                     "target": {"node": first + j, "path": "rotation"}})
+                if moves is not None and np.any(moves[:, j]):
+                    # the node's translation: the joint offset plus the translation DOFs
+                    v = ((skeleton.offsets[j] + moves[:, j]) * unit).astype(np.float32)
+                    out = b.accessor(v, "VEC3", 5126)
+                    samplers.append({"input": inp, "output": out, "interpolation": "LINEAR"})
+                    channels.append({"sampler": len(samplers) - 1,
+                                     "target": {"node": first + j, "path": "translation"}})
         done += len(times)
         if progress is not None:
             progress(done)
