@@ -31,7 +31,7 @@ keys = [[0.0, 0.0], [0.9, 1.0]]
 @pytest.fixture
 def rig_face(monkeypatch):
     rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None: rig)
+    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None, **kw: rig)
     return rig
 
 
@@ -67,16 +67,18 @@ def test_export_refuses_other_suffixes(rig_face, clip, tmp_path, capsys):
 
 
 def test_info_says_what_was_not_used(tmp_path, capsys):
-    path = write(tmp_path, skinned_doc(translation_channel=True), "arm.glb")
+    path = write(tmp_path, skinned_doc(translation_channel=True, scale_channel=True), "arm.glb")
     assert main(["info", str(path)]) == 0
     out = capsys.readouterr().out
-    assert "0: wave (1.5 s, 7 channels, keys at 2 fps)" in out, out
-    assert "not used    1:" in out and "translation of node 'elbow'" in out, out
+    # wave: the bulge, 2 joints x 3 rotations, the elbow's 3 translations; slide: 2 x 3
+    assert "0: wave (1.5 s, 10 channels, keys at 2 fps); 1: slide (1.4 s, 6 channels" in out, out
+    assert "not used    1:" in out and "scale of node 'elbow'" in out, out
+    assert "translation" not in out, out
     assert main(["info", "--json", str(path)]) == 0
     info = json.loads(capsys.readouterr().out)
     (x0, y0, z0), (x1, y1, z1) = info["bounds_cm"]
     assert x1 - x0 > 50 and info["joints"] == ["Armature", "shoulder", "elbow"]
-    assert any("rotation DOFs only" in u for u in info["unused"])
+    assert [u for u in info["unused"] if "no scale" in u] == info["unused"]
 
 
 def test_a_face_without_an_au_map_says_what_it_has_and_takes_one(tmp_path, capsys):

@@ -36,7 +36,7 @@ def exported(face, tmp_path_factory):
     from facer.io.clips import load_clip
 
     clips = [load_clip(f"clips/{n}.toml", face)
-             for n in ("speech", "head_turn", "surprise_to_fear")]
+             for n in ("speech", "head_turn", "surprise_to_fear", "lean_in")]
     path = tmp_path_factory.mktemp("export") / "face.glb"
     write_glb(path, face, clips)
     return path, clips
@@ -68,6 +68,37 @@ def test_builtin_face_export_is_valid_and_plays_in_threejs_as_facer_evaluates(fa
     assert (active > 0.3).all(), active    # in-betweens and correctives are exercised
 
 
+def test_root_motion_exports_as_the_root_nodes_translation(face, exported):
+    """lean_in keys root.tx|ty|tz: the root node's translation channel holds (offset + t) in
+    metres on the clip's time base, and a re-import reads the same translations back."""
+    import json
+    import struct
+
+    path, clips = exported
+    (clip,) = [c for c in clips if c.name == "lean_in"]
+    data = path.read_bytes()
+    (length,) = struct.unpack_from("<I", data, 12)
+    doc = json.loads(data[20:20 + length])
+    (anim,) = [a for a in doc["animations"] if a["name"] == "lean_in"]
+    root = [i for i, n in enumerate(doc["nodes"]) if n.get("name") == "root"][0]
+    moving = [(doc["nodes"][c["target"]["node"]]["name"], c["target"]["path"])
+              for c in anim["channels"] if c["target"]["path"] == "translation"]
+    assert moving == [("root", "translation")]
+    (ch,) = [c for c in anim["channels"] if c["target"] == {"node": root, "path": "translation"}]
+    sampler = anim["samplers"][ch["sampler"]]
+    assert sampler["interpolation"] == "LINEAR"
+    assert sampler["input"] == anim["samplers"][0]["input"]       # one time base
+    # read back: the same translations, in centimetres from the rest offset
+    back = {a.name: a for a in read_gltf(path).animations}["lean_in"]
+    times = np.arange(121) / 30.0
+    pose = clip.evaluate(times, face)
+    want = face.rig.joint_translations(face.pose_values(pose), face.skeleton.names)[:, 0]
+    got = np.column_stack([back.channels[f"root.t{a}"].evaluate(times) for a in "xyz"])
+    assert np.abs(want).max(axis=0).min() >= 1.0                   # every axis moves
+    np.testing.assert_allclose(got, want, atol=1e-5)               # float32 metres
+    np.testing.assert_array_equal(back.channels["root.tz"].times, times.astype(np.float32))
+
+
 def test_builtin_face_round_trips_to_the_same_character(face, exported):
     from facer.io.clips import load_clip
 
@@ -82,7 +113,9 @@ def test_builtin_face_round_trips_to_the_same_character(face, exported):
     assert back.landmarks == face.landmarks and back.au_map.keys == face.au_map.keys
     assert list(back.mesh.parts) == list(face.mesh.parts)
     assert back.skeleton.names == face.skeleton.names
-    for name in ("surprise_to_fear", "speech", "head_turn"):
+    assert back.skeleton.translation_limits.tolist() == face.skeleton.translation_limits.tolist()
+    assert back.rig.joint_bindings == face.rig.joint_bindings
+    for name in ("surprise_to_fear", "speech", "head_turn", "lean_in"):
         clip = load_clip(f"clips/{name}.toml", face)
         again = load_clip(f"clips/{name}.toml", back)
         t = np.linspace(*clip.range, 6)
@@ -90,6 +123,13 @@ def test_builtin_face_round_trips_to_the_same_character(face, exported):
         b = back.evaluate(again.evaluate(t, back))
         assert np.abs(a.points - b.points).max() < TOL_CM, name
         assert np.abs(a.channels - b.channels).max() < 1e-6, name
+    # the stored animation plays on the re-imported face as the clip does on the original
+    stored = {x.name: x for x in read_gltf(path).animations}["lean_in"].to_clip(30)
+    clip = load_clip("clips/lean_in.toml", face)
+    t = np.arange(0, 121, 20) / 30.0
+    a = face.evaluate(clip.evaluate(t, face)).points
+    b = back.evaluate(stored.evaluate(t, back)).points
+    assert np.abs(a - b).max() < TOL_CM
 
 
 def test_gltf_with_bin_and_small_rig_export_are_valid(tmp_path):
