@@ -36,7 +36,7 @@ def exported(face, tmp_path_factory):
     from facer.io.clips import load_clip
 
     clips = [load_clip(f"clips/{n}.toml", face)
-             for n in ("speech", "head_turn", "surprise_to_fear", "lean_in")]
+             for n in ("speech", "head_turn", "surprise_to_fear", "sway")]
     path = tmp_path_factory.mktemp("export") / "face.glb"
     write_glb(path, face, clips)
     return path, clips
@@ -69,17 +69,17 @@ def test_builtin_face_export_is_valid_and_plays_in_threejs_as_facer_evaluates(fa
 
 
 def test_root_motion_exports_as_the_root_nodes_translation(face, exported):
-    """lean_in keys root.tx|ty|tz: the root node's translation channel holds (offset + t) in
+    """sway keys root.tx|ty|tz: the root node's translation channel holds (offset + t) in
     metres on the clip's time base, and a re-import reads the same translations back."""
     import json
     import struct
 
     path, clips = exported
-    (clip,) = [c for c in clips if c.name == "lean_in"]
+    (clip,) = [c for c in clips if c.name == "sway"]
     data = path.read_bytes()
     (length,) = struct.unpack_from("<I", data, 12)
     doc = json.loads(data[20:20 + length])
-    (anim,) = [a for a in doc["animations"] if a["name"] == "lean_in"]
+    (anim,) = [a for a in doc["animations"] if a["name"] == "sway"]
     root = [i for i, n in enumerate(doc["nodes"]) if n.get("name") == "root"][0]
     moving = [(doc["nodes"][c["target"]["node"]]["name"], c["target"]["path"])
               for c in anim["channels"] if c["target"]["path"] == "translation"]
@@ -89,12 +89,12 @@ def test_root_motion_exports_as_the_root_nodes_translation(face, exported):
     assert sampler["interpolation"] == "LINEAR"
     assert sampler["input"] == anim["samplers"][0]["input"]       # one time base
     # read back: the same translations, in centimetres from the rest offset
-    back = {a.name: a for a in read_gltf(path).animations}["lean_in"]
+    back = {a.name: a for a in read_gltf(path).animations}["sway"]
     times = np.arange(121) / 30.0
     pose = clip.evaluate(times, face)
     want = face.rig.joint_translations(face.pose_values(pose), face.skeleton.names)[:, 0]
     got = np.column_stack([back.channels[f"root.t{a}"].evaluate(times) for a in "xyz"])
-    assert np.abs(want).max(axis=0).min() >= 1.0                   # every axis moves
+    assert np.abs(want).max(axis=0).min() >= 0.5                   # every axis moves
     np.testing.assert_allclose(got, want, atol=1e-5)               # float32 metres
     np.testing.assert_array_equal(back.channels["root.tz"].times, times.astype(np.float32))
 
@@ -115,7 +115,7 @@ def test_builtin_face_round_trips_to_the_same_character(face, exported):
     assert back.skeleton.names == face.skeleton.names
     assert back.skeleton.translation_limits.tolist() == face.skeleton.translation_limits.tolist()
     assert back.rig.joint_bindings == face.rig.joint_bindings
-    for name in ("surprise_to_fear", "speech", "head_turn", "lean_in"):
+    for name in ("surprise_to_fear", "speech", "head_turn", "sway"):
         clip = load_clip(f"clips/{name}.toml", face)
         again = load_clip(f"clips/{name}.toml", back)
         t = np.linspace(*clip.range, 6)
@@ -124,8 +124,8 @@ def test_builtin_face_round_trips_to_the_same_character(face, exported):
         assert np.abs(a.points - b.points).max() < TOL_CM, name
         assert np.abs(a.channels - b.channels).max() < 1e-6, name
     # the stored animation plays on the re-imported face as the clip does on the original
-    stored = {x.name: x for x in read_gltf(path).animations}["lean_in"].to_clip(30)
-    clip = load_clip("clips/lean_in.toml", face)
+    stored = {x.name: x for x in read_gltf(path).animations}["sway"].to_clip(30)
+    clip = load_clip("clips/sway.toml", face)
     t = np.arange(0, 121, 20) / 30.0
     a = face.evaluate(clip.evaluate(t, face)).points
     b = back.evaluate(stored.evaluate(t, back)).points
