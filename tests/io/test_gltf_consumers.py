@@ -425,3 +425,42 @@ def test_compressed_files_are_refused_by_name(tmp_path):
         read_gltf(write(tmp_path, doc, "draco.glb"))
     assert "KHR_draco_mesh_compression: facer does not decode it" in str(err.value)
     assert "draco.glb" in str(err.value)
+
+
+def test_translation_defaults_are_the_rest_pose_and_round_trip(tmp_path):
+    """A rig whose translation DOF rests away from 0: three.js shows facer's rest pose (the node
+    translation is offset + default), and a re-import keeps offset and default apart."""
+    from facer.channel import Channel
+    from facer.character import Character
+    from facer.clip import Clip, ClipChannel
+    from facer.rig import Rig
+    from facer.testrig import test_rig
+
+    base = test_rig(8)
+    spec = base.rig.to_dict()
+    spec["dofs"]["head.ty"]["default"] = 1.5
+    rig = Character(base.name, base.mesh, base.morphs, base.skeleton, base.skin,
+                    rig=Rig.from_dict({"expressions": [], **spec}, "test"), au_map=base.au_map,
+                    landmarks=base.landmarks)
+    clip = Clip([ClipChannel("head.tx", Channel([(0, 0), (0.5, 2.0), (1, -1.0)]), "test"),
+                 ClipChannel("head.ty", Channel([(0, 1.5), (1, 0.5)]), "test")],
+                fps=10, range=(0, 1), name="slide")
+    out = tmp_path / "moved.glb"
+    write_glb(out, rig, [clip])
+    assert_valid(out)
+    (rest,) = three_frames(out, None, [0])
+    np.testing.assert_allclose(rest[0]["positions"] * CM, rig.evaluate().points[0], atol=TOL_CM)
+    times = np.linspace(0, 1, 11)
+    ours = rig.evaluate(clip.evaluate(times, rig)).points
+    theirs = three_frames(out, "slide", times)
+    for i in range(len(times)):
+        assert np.abs(theirs[i][0]["positions"] * CM - ours[i]).max() < TOL_CM
+    back = load_gltf(out)
+    np.testing.assert_allclose(back.skeleton.offsets, rig.skeleton.offsets, atol=1e-12)
+    assert back.dofs["head.ty"].default == 1.5
+    np.testing.assert_allclose(back.evaluate().points, rig.evaluate().points, atol=TOL_CM)
+    stored = read_gltf(out).animations[0]
+    np.testing.assert_allclose(stored.channels["head.ty"].evaluate(times),
+                               np.linspace(1.5, 0.5, 11), atol=1e-5)
+    b = back.evaluate(stored.to_clip(10).evaluate(times, back)).points
+    assert np.abs(b - ours).max() < TOL_CM

@@ -7,7 +7,8 @@ morph targets, in order); ``inbetweens`` ``[{target, weight, shape}]`` and ``com
 ``{channel: attribute}`` (``wrinkle: _WRINKLE``); ``parts``; ``landmarks`` ``{name: vertex}``;
 ``materials`` (``Mesh.materials`` JSON can carry); ``au_map`` ``{name, description, entries}``;
 ``joints`` ``[{name, limits: [[min|null, max|null] x 3], translation_limits: (the same, in
-centimetres)}]``; ``name``, ``unit``, ``generator``.
+centimetres), offset: [x, y, z] centimetres (the node's translation less the translation DOFs'
+defaults)}]``; ``name``, ``unit``, ``generator``.
 """
 
 from __future__ import annotations
@@ -29,5 +30,6 @@ EXTRAS = {
     "channels": {"*": "string"}, "parts": ["string"], "landmarks": {"*": "index"},
     "materials": {"*": {"*": "any"}},
     "au_map": {"name": "string", "description": "string", "entries!": {"*": {"*": "number"}}},
-    "joints": [{"name!": "string", "limits!": [["any"]], "translation_limits": [["any"]]}],
+    "joints": [{"name!": "string", "limits!": [["any"]], "translation_limits": [["any"]],
+                "offset": ["number"]}],
 }

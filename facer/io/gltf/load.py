@@ -122,7 +122,8 @@ def _load_facer(path, face: GltfFace, name: str | None):
             limits = {j["name"]: ranges(j["limits"]) for j in x["joints"]}
             moves = {j["name"]: ranges(j["translation_limits"]) for j in x["joints"]
                      if "translation_limits" in j}
-            skeleton = Skeleton([Joint(j.name, j.parent, j.offset,
+            offsets = {j["name"]: j["offset"] for j in x["joints"] if "offset" in j}
+            skeleton = Skeleton([Joint(j.name, j.parent, offsets.get(j.name, j.offset),
                                        limits.get(j.name, j.limits), j.pose,
                                        moves.get(j.name, j.translation_limits))
                                  for j in skeleton.joints])

@@ -562,6 +562,14 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
     skeleton = skin = None
     if rig is not None:
         skeleton = skeleton_of(rig)
+        if extras is not None:
+            # facer's node translation is the offset plus the translation DOFs' defaults: its
+            # translation keys are offsets from the joint's own offset (extras), not the node's
+            own = {j.get("name"): j.get("offset") for j in extras.get("joints", [])}
+            for j, name in enumerate(rig.names):
+                if own.get(name) is not None and len(own[name]) == 3:
+                    shift = skeleton.offsets[j] - np.asarray(own[name], dtype=np.float64)
+                    rig.rest_v[j] = rig.rest_v[j] - np.linalg.solve(rig.tmap[j], shift)
         k = max(i[0].shape[1] for i in influences)
         jj = np.concatenate([np.pad(j, ((0, 0), (0, k - j.shape[1]))) for j, _ in influences])
         ww = np.concatenate([np.pad(w, ((0, 0), (0, k - w.shape[1]))) for _, w in influences])

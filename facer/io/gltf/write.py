@@ -18,7 +18,8 @@
   only a channel gets ``POSITION`` (and ``NORMAL`` when other targets have normals) as an
   accessor without a buffer view, which the specification defines as zeros and which takes no
   bytes (three.js would otherwise read the base positions as deltas);
-* **skeleton**: one node per joint (``translation`` = the offset, ``rotation`` = the rest pose
+* **skeleton**: one node per joint (``translation`` = the offset plus the translation DOFs'
+  defaults, ``rotation`` = the rest pose
   as a quaternion ``(x, y, z, w)`` of ``Rz · Ry · Rx``), a skin (joints in skeleton order,
   ``inverseBindMatrices``), ``JOINTS_0``/``WEIGHTS_0`` (and ``_1`` ... for more than four
   influences);
@@ -251,7 +252,8 @@ def _rig_extras(character, channel_attrs: dict[str, str]) -> dict:
             return [[_finite_or_none(a), _finite_or_none(b)] for a, b in limits]
 
         extras["joints"] = [{"name": n, "limits": ranges(sk.limits[j]),
-                             "translation_limits": ranges(sk.translation_limits[j])}
+                             "translation_limits": ranges(sk.translation_limits[j]),
+                             "offset": [float(x) for x in sk.offsets[j]]}
                             for j, n in enumerate(sk.names)]
     return extras
 
@@ -427,11 +429,13 @@ def write_glb(path: PathArg, character, animations: Iterable = (), *, fps: float
         rest_angles = character.rig.joint_angles(rest_values, skeleton.names,
                                                  base=skeleton.pose)[0]
         rest_q = _quaternions(rest_angles)
+        rest_moves = character.rig.joint_translations(rest_values, skeleton.names)
+        rest_at = skeleton.offsets + (0.0 if rest_moves is None else rest_moves[0])
         first = len(nodes)
         for j, name in enumerate(skeleton.names):
             node = {"name": name}
-            if np.any(skeleton.offsets[j]):
-                node["translation"] = [float(x) for x in skeleton.offsets[j] * unit]
+            if np.any(rest_at[j]):   # the offset plus the translation DOFs' defaults
+                node["translation"] = [float(x) for x in rest_at[j] * unit]
             if np.any(rest_angles[j]):
                 node["rotation"] = [float(x) for x in rest_q[j]]
             nodes.append(node)
