@@ -2,8 +2,8 @@
 
 :class:`WeightsAnimation` holds one glTF animation as :class:`~facer.channel.Channel` objects
 keyed in seconds, one per facer DOF it drives: morph targets by their target names, joints by
-``<joint>.rx|ry|rz``. :func:`clip_weights` samples what a :class:`~facer.clip.Clip` gives a
-character; :func:`sampler_curves` re-expresses channels on one time base as glTF sampler data,
+``<joint>.rx|ry|rz`` and ``<joint>.tx|ty|tz``. :func:`clip_weights` samples what a
+:class:`~facer.clip.Clip` gives a character; :func:`sampler_curves` re-expresses channels on one time base as glTF sampler data,
 exactly where a glTF sampler can (``STEP``, ``LINEAR``, ``CUBICSPLINE``).
 """
 
@@ -33,7 +33,8 @@ class WeightsAnimation:
     interpolation : how the file stored the keys (``"STEP"``, ``"LINEAR"``, ``"CUBICSPLINE"``),
         ``"mixed"`` when samplers differ; informational
     unused : glTF channels of the animation facer does not play, each with the reason
-    (``channels`` may also hold joint DOFs ``<joint>.rx|ry|rz`` from node rotations)
+    (``channels`` may also hold joint DOFs ``<joint>.rx|ry|rz`` from node rotations and
+    ``<joint>.tx|ty|tz`` from node translations)
     """
 
     name: str
