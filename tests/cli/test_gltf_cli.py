@@ -79,6 +79,17 @@ def test_info_says_what_was_not_used(tmp_path, capsys):
     (x0, y0, z0), (x1, y1, z1) = info["bounds_cm"]
     assert x1 - x0 > 50 and info["joints"] == ["Armature", "shoulder", "elbow"]
     assert [u for u in info["unused"] if "no scale" in u] == info["unused"]
+    # the translation-only animation plays (the shoulder's and elbow's node translations)
+    frames = tmp_path / "slide"
+    assert main(["play", str(path), "--animation", "slide", "--fps", "5", "-o", f"{frames}/",
+                 "--size", "64x48", "-q"]) == 0
+    shots = sorted(frames.glob("*.png"))
+    assert len(shots) == 8                               # 0 .. 1.4 s at 5 fps
+    import imageio.v3 as iio
+    import numpy as np
+
+    first, mid = (iio.imread(p).astype(float) for p in (shots[0], shots[3]))
+    assert np.abs(first - mid).mean() > 1.0              # the arm moved in the picture
 
 
 def test_a_face_without_an_au_map_says_what_it_has_and_takes_one(tmp_path, capsys):
