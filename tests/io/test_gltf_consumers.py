@@ -36,7 +36,7 @@ def exported(face, tmp_path_factory):
     from facer.io.clips import load_clip
 
     clips = [load_clip(f"clips/{n}.toml", face)
-             for n in ("speech", "head_turn", "surprise_to_fear")]
+             for n in ("speech", "head_turn", "surprise_to_fear", "sway")]
     path = tmp_path_factory.mktemp("export") / "face.glb"
     write_glb(path, face, clips)
     return path, clips
@@ -68,6 +68,37 @@ def test_builtin_face_export_is_valid_and_plays_in_threejs_as_facer_evaluates(fa
     assert (active > 0.3).all(), active    # in-betweens and correctives are exercised
 
 
+def test_root_motion_exports_as_the_root_nodes_translation(face, exported):
+    """sway keys root.tx|ty|tz: the root node's translation channel holds (offset + t) in
+    metres on the clip's time base, and a re-import reads the same translations back."""
+    import json
+    import struct
+
+    path, clips = exported
+    (clip,) = [c for c in clips if c.name == "sway"]
+    data = path.read_bytes()
+    (length,) = struct.unpack_from("<I", data, 12)
+    doc = json.loads(data[20:20 + length])
+    (anim,) = [a for a in doc["animations"] if a["name"] == "sway"]
+    root = [i for i, n in enumerate(doc["nodes"]) if n.get("name") == "root"][0]
+    moving = [(doc["nodes"][c["target"]["node"]]["name"], c["target"]["path"])
+              for c in anim["channels"] if c["target"]["path"] == "translation"]
+    assert moving == [("root", "translation")]
+    (ch,) = [c for c in anim["channels"] if c["target"] == {"node": root, "path": "translation"}]
+    sampler = anim["samplers"][ch["sampler"]]
+    assert sampler["interpolation"] == "LINEAR"
+    assert sampler["input"] == anim["samplers"][0]["input"]       # one time base
+    # read back: the same translations, in centimetres from the rest offset
+    back = {a.name: a for a in read_gltf(path).animations}["sway"]
+    times = np.arange(121) / 30.0
+    pose = clip.evaluate(times, face)
+    want = face.rig.joint_translations(face.pose_values(pose), face.skeleton.names)[:, 0]
+    got = np.column_stack([back.channels[f"root.t{a}"].evaluate(times) for a in "xyz"])
+    assert np.abs(want).max(axis=0).min() >= 0.5                   # every axis moves
+    np.testing.assert_allclose(got, want, atol=1e-5)               # float32 metres
+    np.testing.assert_array_equal(back.channels["root.tz"].times, times.astype(np.float32))
+
+
 def test_builtin_face_round_trips_to_the_same_character(face, exported):
     from facer.io.clips import load_clip
 
@@ -82,7 +113,9 @@ def test_builtin_face_round_trips_to_the_same_character(face, exported):
     assert back.landmarks == face.landmarks and back.au_map.keys == face.au_map.keys
     assert list(back.mesh.parts) == list(face.mesh.parts)
     assert back.skeleton.names == face.skeleton.names
-    for name in ("surprise_to_fear", "speech", "head_turn"):
+    assert back.skeleton.translation_limits.tolist() == face.skeleton.translation_limits.tolist()
+    assert back.rig.joint_bindings == face.rig.joint_bindings
+    for name in ("surprise_to_fear", "speech", "head_turn", "sway"):
         clip = load_clip(f"clips/{name}.toml", face)
         again = load_clip(f"clips/{name}.toml", back)
         t = np.linspace(*clip.range, 6)
@@ -90,6 +123,13 @@ def test_builtin_face_round_trips_to_the_same_character(face, exported):
         b = back.evaluate(again.evaluate(t, back))
         assert np.abs(a.points - b.points).max() < TOL_CM, name
         assert np.abs(a.channels - b.channels).max() < 1e-6, name
+    # the stored animation plays on the re-imported face as the clip does on the original
+    stored = {x.name: x for x in read_gltf(path).animations}["sway"].to_clip(30)
+    clip = load_clip("clips/sway.toml", face)
+    t = np.arange(0, 121, 20) / 30.0
+    a = face.evaluate(clip.evaluate(t, face)).points
+    b = back.evaluate(stored.evaluate(t, back)).points
+    assert np.abs(a - b).max() < TOL_CM
 
 
 def test_gltf_with_bin_and_small_rig_export_are_valid(tmp_path):
@@ -128,10 +168,13 @@ def _trs(t=(0, 0, 0), q=(0, 0, 0, 1), s=1.0):
     return m
 
 
-def skinned_doc(translation_channel=False):
+def skinned_doc(translation_channel=False, scale_channel=False):
     """A Mixamo-like file: a scaled, rotated armature node above two joints; a skinned strip
     bound in a pose other than the rest pose; an unskinned hand under the second joint; a
-    morph target; rotation and weights animations."""
+    morph target; rotation and weights animations. ``translation_channel``: the elbow's
+    translation keyed in "wave" (LINEAR), and a second animation "slide" translating the
+    shoulder (CUBICSPLINE, below the scaled, rotated armature) and the elbow (LINEAR).
+    ``scale_channel``: the elbow's scale keyed in "wave" (facer does not play it)."""
     doc = Doc()
     xs = np.linspace(0, 2, 9)
     pts = np.array([[x, y, 0] for x in xs for y in (0.0, 0.2)], np.float32)
@@ -189,11 +232,28 @@ def skinned_doc(translation_channel=False):
         "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}},
                      {"sampler": 1, "target": {"node": 1, "path": "rotation"}},
                      {"sampler": 2, "target": {"node": 4, "path": "weights"}}]}]
+    wave = doc.json["animations"][0]
     if translation_channel:
-        t_out = doc.acc(np.zeros((4, 3), np.float32), "VEC3")
-        doc.json["animations"][0]["samplers"].append({"input": inp, "output": t_out})
-        doc.json["animations"][0]["channels"].append(
-            {"sampler": 3, "target": {"node": 2, "path": "translation"}})
+        elbow = np.array([[1, 0, 0], [1.2, 0.1, 0], [0.9, -0.2, 0.1], [1, 0, 0.3]], np.float32)
+        wave["samplers"].append({"input": inp, "output": doc.acc(elbow, "VEC3")})
+        wave["channels"].append({"sampler": len(wave["samplers"]) - 1,
+                                 "target": {"node": 2, "path": "translation"}})
+        # per key: in-tangent, value, out-tangent (metres per second)
+        shoulder = np.array([[[0, 0, 0], [0, 1, 0], [0.4, 0, 0]],
+                             [[0.2, 0.3, 0], [0.3, 1.2, -0.1], [0.1, -0.2, 0.5]],
+                             [[0, 0, 0], [-0.2, 0.8, 0.2], [0, 0, 0]]], np.float32)
+        t3 = doc.acc(np.array([0, 0.6, 1.4], np.float32).reshape(-1, 1), "SCALAR", bounds=True)
+        doc.json["animations"].append({"name": "slide", "samplers": [
+            {"input": t3, "output": doc.acc(shoulder.reshape(-1, 3), "VEC3"),
+             "interpolation": "CUBICSPLINE"},
+            {"input": t3, "output": doc.acc(elbow[:3] * [1, -1, 1], "VEC3")}],
+            "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}},
+                         {"sampler": 1, "target": {"node": 2, "path": "translation"}}]})
+    if scale_channel:
+        grow = np.array([[1, 1, 1], [1.1, 1.1, 1.1], [1, 1, 1], [1, 1, 1]], np.float32)
+        wave["samplers"].append({"input": inp, "output": doc.acc(grow, "VEC3")})
+        wave["channels"].append({"sampler": len(wave["samplers"]) - 1,
+                                 "target": {"node": 2, "path": "scale"}})
     return doc
 
 
@@ -220,11 +280,43 @@ def test_skinned_file_sits_and_moves_where_threejs_puts_it(tmp_path):
     np.testing.assert_allclose(rz, [0, 0.8, 1.6, 2.6], atol=1e-5)
 
 
-def test_translation_channels_are_reported_not_used(tmp_path):
+def test_node_translations_play_as_joint_translation_dofs_as_threejs_plays_them(tmp_path):
     path = write(tmp_path, skinned_doc(translation_channel=True), "arm.glb")
+    assert_valid(path)
+    face = load_gltf(path)
+    g = read_gltf(path)
+    assert not [s for s in g.skipped if "translation" in s], g.skipped
+    wave, slide = g.animations
+    assert {"elbow.tx", "elbow.ty", "elbow.tz", "elbow.rz"} <= set(wave.channels)
+    assert set(slide.channels) == {f"{j}.t{a}" for j in ("shoulder", "elbow") for a in "xyz"}
+    assert not wave.unused and not slide.unused
+    # the joints' translation DOFs: unbounded, bound to the joints' translation axes
+    for dof in ("shoulder.tx", "elbow.ty"):
+        d = face.dofs[dof]
+        assert (d.min, d.max, d.default, d.kind) == (-math.inf, math.inf, 0.0, "joint")
+    assert face.rig.joint_bindings["elbow.tz"] == ("elbow", 5)
+    # the elbow's keys are offsets from its rest translation, scaled by the armature's 0.5
+    np.testing.assert_allclose(wave.channels["elbow.tx"].values,
+                               np.array([0, 0.2, -0.1, 0]) * 0.5 * CM, atol=1e-5)
+    # wave: compared at its keys (between them rotations slerp in three.js); slide has only
+    # translations and weights, so three.js and facer agree between keys too (CUBICSPLINE)
+    for anim, times in ((wave, [0, 0.5, 1.0, 1.5]), (slide, [0, 0.2, 0.6, 0.95, 1.2, 1.4])):
+        clip = anim.to_clip(fps=10)
+        ours = face.evaluate(clip.evaluate(np.array(times), face)).points
+        theirs = three_frames(path, anim.name, times)
+        for i, t in enumerate(times):
+            three = np.concatenate([m["positions"] for m in theirs[i]]) * CM
+            err = np.abs(three - ours[i]).max()
+            assert err < TOL_CM, (anim.name, t, err)
+        moved = np.abs(ours - face.evaluate().points[0]).max()
+        assert moved > 5.0, (anim.name, moved)       # the translations move it by centimetres
+
+
+def test_scale_channels_are_reported_not_used(tmp_path):
+    path = write(tmp_path, skinned_doc(scale_channel=True), "arm.glb")
     face = read_gltf(path)
-    notes = [s for s in face.skipped if "translation" in s]
-    assert notes and "elbow" in notes[0] and "rotation DOFs only" in notes[0], face.skipped
+    notes = [s for s in face.skipped if "scale" in s]
+    assert notes and "elbow" in notes[0] and "no scale" in notes[0], face.skipped
     assert face.animations[0].unused
 
 
@@ -333,3 +425,42 @@ def test_compressed_files_are_refused_by_name(tmp_path):
         read_gltf(write(tmp_path, doc, "draco.glb"))
     assert "KHR_draco_mesh_compression: facer does not decode it" in str(err.value)
     assert "draco.glb" in str(err.value)
+
+
+def test_translation_defaults_are_the_rest_pose_and_round_trip(tmp_path):
+    """A rig whose translation DOF rests away from 0: three.js shows facer's rest pose (the node
+    translation is offset + default), and a re-import keeps offset and default apart."""
+    from facer.channel import Channel
+    from facer.character import Character
+    from facer.clip import Clip, ClipChannel
+    from facer.rig import Rig
+    from facer.testrig import test_rig
+
+    base = test_rig(8)
+    spec = base.rig.to_dict()
+    spec["dofs"]["head.ty"]["default"] = 1.5
+    rig = Character(base.name, base.mesh, base.morphs, base.skeleton, base.skin,
+                    rig=Rig.from_dict({"expressions": [], **spec}, "test"), au_map=base.au_map,
+                    landmarks=base.landmarks)
+    clip = Clip([ClipChannel("head.tx", Channel([(0, 0), (0.5, 2.0), (1, -1.0)]), "test"),
+                 ClipChannel("head.ty", Channel([(0, 1.5), (1, 0.5)]), "test")],
+                fps=10, range=(0, 1), name="slide")
+    out = tmp_path / "moved.glb"
+    write_glb(out, rig, [clip])
+    assert_valid(out)
+    (rest,) = three_frames(out, None, [0])
+    np.testing.assert_allclose(rest[0]["positions"] * CM, rig.evaluate().points[0], atol=TOL_CM)
+    times = np.linspace(0, 1, 11)
+    ours = rig.evaluate(clip.evaluate(times, rig)).points
+    theirs = three_frames(out, "slide", times)
+    for i in range(len(times)):
+        assert np.abs(theirs[i][0]["positions"] * CM - ours[i]).max() < TOL_CM
+    back = load_gltf(out)
+    np.testing.assert_allclose(back.skeleton.offsets, rig.skeleton.offsets, atol=1e-12)
+    assert back.dofs["head.ty"].default == 1.5
+    np.testing.assert_allclose(back.evaluate().points, rig.evaluate().points, atol=TOL_CM)
+    stored = read_gltf(out).animations[0]
+    np.testing.assert_allclose(stored.channels["head.ty"].evaluate(times),
+                               np.linspace(1.5, 0.5, 11), atol=1e-5)
+    b = back.evaluate(stored.to_clip(10).evaluate(times, back)).points
+    assert np.abs(b - ours).max() < TOL_CM

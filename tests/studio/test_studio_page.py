@@ -24,7 +24,7 @@ import pytest
 # `make test` installs all of these (the studio extra, playwright, Debian's chromium): a missing
 # one is a failure that says how to install it, never a silent skip.
 try:
-    import trame  # noqa: F401
+    import trame  # noqa: F401  (the studio extra: imported by the server the tests start)
     from playwright import sync_api as _sync_api
 except ImportError as err:
     pytest.fail(f"the studio tests need the studio extra and playwright ({err}): "

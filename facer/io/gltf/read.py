@@ -243,12 +243,15 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
             if j not in world:
                 raise f.error(f"skins[{s}].joints[{k}]: node {j} is not in the scene")
             candidates.add(j)
+    translated: set[int] = set()
     for a in raw.get("animations") or []:
         for ch in a.get("channels", []):
             t = ch.get("target", {})
-            if t.get("path") == "rotation" and t.get("node") in world:
+            if t.get("path") in ("rotation", "translation") and t.get("node") in world:
                 candidates.add(t["node"])
-    rig = build_rig(f, scene, candidates, instances, unused) if candidates else None
+                if t["path"] == "translation":
+                    translated.add(t["node"])
+    rig = build_rig(f, scene, candidates, instances, unused, translated) if candidates else None
     skin_ok = bind_skins(f, rig, skins, used_skins, bool(candidates), unused)
 
     # -- meshes ------------------------------------------------------------------------------
@@ -559,6 +562,14 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
     skeleton = skin = None
     if rig is not None:
         skeleton = skeleton_of(rig)
+        if extras is not None:
+            # facer's node translation is the offset plus the translation DOFs' defaults: its
+            # translation keys are offsets from the joint's own offset (extras), not the node's
+            own = {j.get("name"): j.get("offset") for j in extras.get("joints", [])}
+            for j, name in enumerate(rig.names):
+                if own.get(name) is not None and len(own[name]) == 3:
+                    shift = skeleton.offsets[j] - np.asarray(own[name], dtype=np.float64)
+                    rig.rest_v[j] = rig.rest_v[j] - np.linalg.solve(rig.tmap[j], shift)
         k = max(i[0].shape[1] for i in influences)
         jj = np.concatenate([np.pad(j, ((0, 0), (0, k - j.shape[1]))) for j, _ in influences])
         ww = np.concatenate([np.pad(w, ((0, 0), (0, k - w.shape[1]))) for _, w in influences])
