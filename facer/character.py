@@ -111,6 +111,9 @@ class Frame:
 
     points : (T, n, 3) float32; normals : (T, n, 3) float32 unit length;
     channels : (T, n, C) float32 in 0..1 named by ``channel_names`` (wrinkle, blush, ...).
+    dof_values : (T, K) float64 resolved DOF values named by ``dof_names``, or None: what the
+        renderer reads beyond the geometry (the render DOFs of :mod:`facer.renderdofs`, an
+        identity morph's colours).
     Arrays may be views with non-C-contiguous strides; copy with ``np.ascontiguousarray``
     where a contiguous buffer is needed.
     """
@@ -119,6 +122,8 @@ class Frame:
     normals: np.ndarray
     channels: np.ndarray
     channel_names: tuple[str, ...] = ()
+    dof_values: np.ndarray | None = None
+    dof_names: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return self.points.shape[0]
@@ -130,7 +135,9 @@ class Frame:
             raise IndexError(f"frame {i} out of range for {len(self)} frames")
         if isinstance(i, (int, np.integer)) and i < 0:
             s = slice(len(self) + i, len(self) + i + 1)
-        return Frame(self.points[s], self.normals[s], self.channels[s], self.channel_names)
+        values = None if self.dof_values is None else self.dof_values[s]
+        return Frame(self.points[s], self.normals[s], self.channels[s], self.channel_names,
+                     values, self.dof_names)
 
     def channel(self, name: str) -> np.ndarray:
         """(T, n) values of channel ``name``."""
@@ -241,4 +248,5 @@ class Character:
             moves = self.rig.joint_translations(resolved, self.skeleton.names)
             world = self.skeleton.forward(angles, translations=moves)
             points, normals = self.skin.apply(points, normals, world)
-        return Frame(points, normals, blend.channels, blend.channel_names)
+        return Frame(points, normals, blend.channels, blend.channel_names, resolved,
+                     self.dofs.names)

@@ -89,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     from facer.progress import Progress
     from facer.render.scene import Scene, parse_camera, parse_size
     from facer.render.video import check_quality, render_clip, video_format, video_size
+    from facer.renderdofs import with_render_dofs
 
     out = Path(args.output) if args.output else Path(Path(args.clip).stem + ".mp4")
     if args.output and args.output.endswith(("/", "\\")):
@@ -117,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
         say(f"facer play: loading {args.face or 'the built-in face'} ...")
         face = with_au_map(load_face(args.face, neutral=args.neutral, identity=args.identity),
                            args.au_map)
+        face = with_render_dofs(face)  # clips may key the lights, skin tint and camera
         clip = load_clip(args.clip, face, **_capture_options(args))
         fps = args.fps
     player = Player(face, clip, fps=fps)

@@ -9,9 +9,15 @@ All identities share one topology, rig and AU map, so the morph is morph targets
                             w_k (d_k^A + m (d_k^B - d_k^A)): the expression is interpolated
                             with the face it acts on
 
+The colours morph through the same DOF: the character carries ``material_morph = (name,
+b's part materials)``, and :class:`facer.render.scene.Scene` reads the DOF's value from each
+frame (``Frame.dof_values``) and blends every part's colour and opacity from A's to B's (a
+skin part's per-vertex colours between A's and B's blush tables, so the flush is each
+identity's), in sRGB.
+
 What stays the first identity's: the joints (pivots of jaw, eyes, neck), skin weights, the
 in-between shapes of the lids and the antagonist correctives (their differences between two
-identities are millimetres), and the materials (colours are read when a scene is built).
+identities are millimetres), and per-vertex colours read from a file.
 Spec form: ``"A>B"`` (each side any identity spec), e.g.
 ``facer play clips/ageing_smile.toml --identity "young_woman>old_woman"``.
 """
@@ -58,6 +64,9 @@ def identity_morph(a: Character, b: Character, name: str = MORPH_DOF) -> Charact
     m = a.mesh
     mesh = Mesh(m.points, m.normals, m.triangles, m.uv, m.parts, m.materials)
     out = Character(a.name, mesh, morphs, a.skeleton, a.skin, new_rig, a.au_map, a.landmarks)
+    # the materials morph too: the renderer reads the DOF from each frame and blends every
+    # part's colour (and a skin part's blush table) from a's toward b's
+    out.material_morph = (name, {k: dict(v) for k, v in b.mesh.materials.items()})
     out.identity = getattr(a, "identity", None)
     out.identity_target = getattr(b, "identity", None)
     return out

@@ -57,6 +57,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
+from facer import renderdofs
 from facer.errors import FacerError, RenderError, ShapeError, UnknownNameError
 from facer.render import shading
 from facer.render.offscreen import ensure_offscreen
@@ -75,12 +76,10 @@ MARGIN = 1.08  # framing: the bounds fill 1 / MARGIN of the view
 OPEN_EDGE_RINGS = 6  # triangles this close to a slit keep their back faces
 
 # (direction toward the light in view coordinates: +x right, +y up, +z toward the camera;
-#  colour; intensity)
-LIGHTS = (
-    ((1.0, 0.9, 1.2), (1.0, 0.96, 0.90), 0.95),    # key
-    ((-1.4, -0.1, 0.9), (0.86, 0.92, 1.0), 0.35),  # fill
-    ((0.4, 1.2, -1.6), (1.0, 1.0, 1.0), 0.55),     # rim
-)
+#  colour and intensity at the render DOFs' defaults, facer.renderdofs)
+LIGHTS = tuple((direction, renderdofs.LIGHT_COLOURS[name], renderdofs.LIGHT_INTENSITIES[name])
+               for name, direction in (("key", (1.0, 0.9, 1.2)), ("fill", (-1.4, -0.1, 0.9)),
+                                       ("rim", (0.4, 1.2, -1.6))))
 BACKGROUND = ((0.10, 0.11, 0.13), (0.30, 0.32, 0.36))  # bottom, top
 DRAW_FIRST = ("hair", "brows")  # parts over other parts: drawn before them
 STRAND_COUNT = 260    # hair streaks round the head
@@ -129,7 +128,8 @@ class _Part:
     """One mesh part as a VTK actor, with numpy views on its VTK arrays."""
 
     __slots__ = ("name", "material", "vid", "poly", "actor", "points", "normals", "colors",
-                 "wrinkle", "lut", "crease", "blush_col", "wrinkle_col", "vtk_arrays")
+                 "wrinkle", "lut", "crease", "blush_col", "wrinkle_col", "vtk_arrays",
+                 "target", "lut_target", "uniforms")
 
 
 class Scene:
@@ -194,6 +194,13 @@ class Scene:
         self._buffers: dict[int, np.ndarray] = {}
         self._on_vtk_error = _error_collector(self._errors)
         self._backdrop = None
+        # the identity morph's colours: (DOF name, {part: the second identity's Material})
+        self._morph_dof, self._morph_targets = _material_morph(self.character, mesh)
+        extra = () if self._morph_dof is None else (self._morph_dof,)
+        self._look_extra = extra
+        self._look_cols: dict[tuple[str, ...], tuple] = {}
+        self._lights = _light_values(renderdofs.DEFAULTS)
+        self._colour_look = (0.0, 0.0, renderdofs.TINT_COLOUR)  # morph, tint, tint colour
         self._build_vtk(mesh, points, triangles, background)
         self._framed = self._framing_points()
         if self._ren.GetGradientBackground():
@@ -355,7 +362,9 @@ class Scene:
             mapper.SetVBOShiftScaleMethod(vtkPolyDataMapper.DISABLE_SHIFT_SCALE)
         # opaque parts are drawn without blending (a software rasteriser would read back and
         # blend every fragment it writes); set per draw, since VTK keeps blending on
-        mapper.AddObserver("UpdateShaderEvent", _blend_setter(self, mat.opacity < 1.0))
+        p.target = self._morph_targets.get(name)
+        translucent = mat.opacity < 1.0 or (p.target is not None and p.target.opacity < 1.0)
+        mapper.AddObserver("UpdateShaderEvent", _blend_setter(self, translucent))
         actor = vtkActor()
         actor.SetMapper(mapper)
         prop = actor.GetProperty()
@@ -368,13 +377,13 @@ class Scene:
         prop.SetOpacity(mat.opacity)
         if cull:
             prop.BackfaceCullingOn()
-        _install_lighting(actor, mat.wrap, mat.glint_only)
+        p.uniforms = _install_lighting(actor, mat.wrap, mat.glint_only, self._lights)
         if mat.strands > 0.0 and len(p.vid):
             rel = points[p.vid] - points[p.vid].mean(axis=0)
             h_arr, _ = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
             poly.GetPointData().AddArray(h_arr)
             _install_strands(actor, mapper, mat)
-        p.colors = p.wrinkle = p.lut = p.crease = None
+        p.colors = p.wrinkle = p.lut = p.crease = p.lut_target = None
         p.blush_col = channel_index.get("blush") if mat.skin else None
         p.wrinkle_col = channel_index.get("wrinkle") if mat.skin and crease is not None \
             else None
@@ -391,6 +400,11 @@ class Scene:
                 p.lut = shading.build_skin_lut(mat.color, mat.blush_color, mat.blush_strength,
                                                dark_levels=16 if per_vertex_wrinkle else 1,
                                                dark_max=mat.wrinkle_depth)
+                if p.target is not None:
+                    tm = p.target
+                    p.lut_target = shading.build_skin_lut(
+                        tm.color, tm.blush_color, tm.blush_strength,
+                        dark_levels=16 if per_vertex_wrinkle else 1, dark_max=mat.wrinkle_depth)
             col_arr, p.colors = vtk_array(p.lut.colors(np.zeros(len(p.vid), np.float32)),
                                           "Colors")
             poly.GetPointData().SetScalars(col_arr)
@@ -591,6 +605,12 @@ class Scene:
         """Aim the camera: a preset name or (azimuth, elevation) degrees; framed from bounds."""
         az, el = parse_camera(camera)
         self.camera = (az, el)
+        self._aim(az, el, 1.0)
+
+    def _aim(self, az: float, el: float, scale: float) -> None:
+        """Point the camera from (azimuth, elevation) degrees at ``scale`` times the framed
+        distance (the camera render DOFs; :meth:`set_camera` is ``scale`` 1)."""
+        self._aimed = (az, el, scale)
         a, e = math.radians(az), math.radians(el)
         d = np.array([math.sin(a) * math.cos(e), math.sin(e), math.cos(a) * math.cos(e)])
         up0 = np.array([0.0, 1.0, 0.0])
@@ -608,6 +628,8 @@ class Scene:
         t = math.tan(math.radians(VIEW_ANGLE) / 2.0)
         need = MARGIN * np.maximum(np.abs(rel @ up) / t, np.abs(rel @ right) / (t * W / H))
         dist = float((rel @ d + need).max())
+        if scale != 1.0:
+            dist *= scale
         depth = float(np.abs(rel @ d).max())
         cam = self._camera
         cam.SetViewAngle(VIEW_ANGLE)
@@ -645,7 +667,10 @@ class Scene:
     # per frame
 
     def update(self, frame, i: int = 0) -> None:
-        """Copy frame ``i`` (points, normals, channels) into the scene's VTK arrays."""
+        """Copy frame ``i`` (points, normals, channels) into the scene's VTK arrays, and set
+        the lights, camera and colours from its render DOFs (:mod:`facer.renderdofs`; a frame
+        without them renders at their defaults)."""
+        morph, tint, tint_colour = self._apply_look(frame, i)
         P = frame.points[i]
         N = frame.normals[i]
         if P.shape != (self.n_points, 3):
@@ -675,10 +700,91 @@ class Scene:
                 if p.crease is not None:
                     dark = np.take(column(p.wrinkle_col), p.vid) * p.crease
                 p.lut.colors(blush, dark, out=p.colors)
+                if morph or tint:
+                    self._recolour(p, blush, dark, morph, tint, tint_colour)
             if p.wrinkle is not None:
                 np.take(column(p.wrinkle_col), p.vid, out=p.wrinkle)
             for arr in p.vtk_arrays:  # the mapper re-uploads these; topology is unchanged
                 arr.Modified()
+
+    def look(self, frame, i: int = 0) -> dict[str, float]:
+        """The render DOF values frame ``i`` is drawn with (defaults where it has none)."""
+        values = self._look_values(frame, i)
+        return dict(zip(renderdofs.RENDER_DOF_NAMES + self._look_extra, values.tolist()))
+
+    def _look_values(self, frame, i: int) -> np.ndarray:
+        """(R + E,) the render DOFs of frame ``i`` (then the identity morph's DOF)."""
+        names = tuple(getattr(frame, "dof_names", ()) or ())
+        values = getattr(frame, "dof_values", None)
+        hit = self._look_cols.get(names)
+        if hit is None:
+            wanted = renderdofs.RENDER_DOF_NAMES + self._look_extra
+            index = {n: k for k, n in enumerate(names)}
+            pairs = [(j, index[n]) for j, n in enumerate(wanted) if n in index]
+            dst = np.array([j for j, _ in pairs], dtype=np.intp)
+            src = np.array([k for _, k in pairs], dtype=np.intp)
+            base = np.concatenate([renderdofs.DEFAULTS, np.zeros(len(self._look_extra))])
+            hit = self._look_cols[names] = (dst, src, base)
+        dst, src, base = hit
+        out = base.copy()
+        if values is not None and len(src):
+            out[dst] = np.asarray(values[i], dtype=np.float64)[src]
+        return out
+
+    def _apply_look(self, frame, i: int):
+        """Set lights and camera from frame ``i``'s render DOFs where they changed; returns
+        (identity morph 0..1, skin tint 0..1, tint colour) for the colours of this frame."""
+        v = self._look_values(frame, i)
+        R = len(renderdofs.RENDER_DOF_NAMES)
+        lights = _light_values(v[:R])
+        if lights != self._lights:
+            self._lights = lights
+            for p in self._parts:
+                _set_light_uniforms(p.uniforms, lights)
+        k = renderdofs.RENDER_DOF_NAMES.index
+        az0, el0 = self.camera
+        az = az0 + float(v[k("camera.azimuth")])
+        el = min(max(el0 + float(v[k("camera.elevation")]), -89.0), 89.0)
+        aim = (az, el, float(v[k("camera.distance")]))
+        if aim != self._aimed:
+            self._aim(*aim)
+        morph = float(np.clip(v[R], 0.0, 1.0)) if self._look_extra else 0.0
+        tint = float(v[k("skin.tint")])
+        tint_colour = tuple(float(v[k(f"skin.tint_{c}")]) for c in "rgb")
+        look = (morph, tint, tint_colour)
+        if look != self._colour_look:
+            self._colour_look = look
+            for p in self._parts:
+                if p.colors is None:  # a part drawn in its material colour
+                    self._recolour_plain(p, morph, tint, tint_colour)
+        return look
+
+    def _recolour(self, p: _Part, blush, dark, morph: float, tint: float, tint_colour) -> None:
+        """Per-vertex colours of a skin part blended toward the identity morph's second
+        identity (its own blush table) and toward the tint colour, in sRGB."""
+        c = p.colors.astype(np.float32)
+        if morph and p.lut_target is not None:
+            c += morph * (p.lut_target.colors(blush, dark).astype(np.float32) - c)
+        if tint:
+            c += tint * (np.asarray(tint_colour, np.float32) * 255.0 - c)
+        np.copyto(p.colors, np.clip(np.rint(c), 0, 255), casting="unsafe")
+
+    def _recolour_plain(self, p: _Part, morph: float, tint: float, tint_colour) -> None:
+        mat = p.material
+        colour = np.asarray(mat.color, dtype=np.float64)
+        opacity = mat.opacity
+        if p.target is not None:
+            colour = colour + morph * (np.asarray(p.target.color) - colour)
+            opacity = opacity + morph * (p.target.opacity - opacity)
+        if mat.skin and tint:
+            colour = colour + tint * (np.asarray(tint_colour) - colour)
+        prop = p.actor.GetProperty()
+        if morph or (mat.skin and tint):
+            prop.SetColor(*colour.tolist())
+            prop.SetOpacity(float(opacity))
+        else:  # exactly as built
+            prop.SetColor(*mat.color)
+            prop.SetOpacity(mat.opacity)
 
     def _contiguous(self, a: np.ndarray, slot: int) -> np.ndarray:
         """``a`` itself when C-contiguous float32, else its copy in a buffer kept per slot."""
@@ -809,7 +915,46 @@ _GLINT = """  float glint = max(highlight.r, max(highlight.g, highlight.b));
   fragOutput0 = vec4(min(highlight * 1.15, vec3(1.0)), 1.0);"""
 
 
-def _install_lighting(actor, wrap: float = 0.0, glint_only: bool = False) -> None:
+def _light_values(values: np.ndarray) -> tuple:
+    """((direction, colour x intensity) per light) for the first values of the render DOFs
+    ``values`` (:data:`facer.renderdofs.RENDER_DOF_NAMES` order), as the shader gets them."""
+    k = renderdofs.RENDER_DOF_NAMES.index
+    out = []
+    for name, (pos, _colour, intensity) in zip(renderdofs.LIGHT_NAMES, LIGHTS):
+        d = np.asarray(pos, dtype=float)
+        colour = np.array([values[k(f"light.{name}_{c}")] for c in "rgb"], dtype=float)
+        out.append((tuple((d / np.linalg.norm(d)).tolist()),
+                    tuple((colour * intensity * float(values[k(f"light.{name}")])).tolist())))
+    return tuple(out)
+
+
+def _set_light_uniforms(uniforms, lights: tuple) -> None:
+    for name, (direction, colour) in zip(renderdofs.LIGHT_NAMES, lights):
+        uniforms.SetUniform3f(f"{name}Dir", list(direction))
+        uniforms.SetUniform3f(f"{name}Color", list(colour))
+
+
+def _material_morph(character, mesh) -> tuple[str | None, dict]:
+    """(the identity morph's DOF, {part: the second identity's Material}) of a character
+    made by :func:`facer.identity.morph.identity_morph`, else (None, {})."""
+    morph = getattr(character, "material_morph", None)
+    if not morph:
+        return None, {}
+    name, materials = morph
+    if name not in getattr(character, "dofs", ()):
+        return None, {}
+    own = getattr(mesh, "materials", None) or {}
+    targets = {}
+    for part in (getattr(mesh, "parts", None) or {"skin": None}):
+        given = materials.get(part, own.get(part))
+        if given is not None and "vertex_colors" in given:
+            continue  # per-vertex colours stay the first identity's
+        targets[part] = shading.material_for(part, given)
+    return name, targets
+
+
+def _install_lighting(actor, wrap: float = 0.0, glint_only: bool = False,
+                      lights: tuple | None = None):
     """Replace VTK's per-light loop by the three-point lighting of :data:`LIGHTS`.
 
     VTK would evaluate diffuse and a specular ``pow`` for every light per fragment; one
@@ -829,10 +974,9 @@ def _install_lighting(actor, wrap: float = 0.0, glint_only: bool = False) -> Non
     sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, code, False)
     uniforms = sp.GetFragmentCustomUniforms()
     uniforms.SetUniformf("lightWrap", float(wrap))
-    for name, (pos, color, intensity) in zip(("key", "fill", "rim"), LIGHTS):
-        d = np.asarray(pos, dtype=float)
-        uniforms.SetUniform3f(f"{name}Dir", list(d / np.linalg.norm(d)))
-        uniforms.SetUniform3f(f"{name}Color", list(np.asarray(color) * intensity))
+    _set_light_uniforms(uniforms, _light_values(renderdofs.DEFAULTS) if lights is None
+                        else lights)
+    return uniforms
 
 
 _STRAND_FUNCTIONS = """
