@@ -754,9 +754,8 @@ class Scene:
         look = (morph, tint, tint_colour)
         if look != self._colour_look:
             self._colour_look = look
-            for p in self._parts:
-                if p.colors is None:  # a part drawn in its material colour
-                    self._recolour_plain(p, morph, tint, tint_colour)
+            for p in self._parts:  # (VTK takes the ambient colour from the material)
+                self._recolour_plain(p, morph, tint, tint_colour)
         return look
 
     def _recolour(self, p: _Part, blush, dark, morph: float, tint: float, tint_colour) -> None:

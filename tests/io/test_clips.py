@@ -170,6 +170,7 @@ def test_the_example_clips():
 
     import facer
     from facer.player import Player
+    from facer.renderdofs import with_render_dofs
 
     names = {p.stem for p in CLIPS}
     assert {"blink", "smile", "emotion_tour", "surprise_to_fear", "speech",
@@ -180,6 +181,7 @@ def test_the_example_clips():
         # a clip that morphs identities plays on an identity morph ("A>B", facer.identity)
         morphs = any(c.target == "identity_morph" for c in clip.channels)
         face = facer.builtin_face(identity="redhead>old_man") if morphs else built_in
+        face = with_render_dofs(face)  # as facer play gives them: lights, tint, camera
         assert path.read_text().startswith("#")              # each documents itself
         with warnings.catch_warnings():
             warnings.simplefilter("error")                   # every AU served by the face
