@@ -159,12 +159,14 @@ def run(args: argparse.Namespace) -> int:
     from facer.io.faces import load_face, with_au_map
     from facer.render.scene import Scene, parse_camera, parse_size
     from facer.render.video import write_png
+    from facer.renderdofs import with_render_dofs
 
     size = parse_size(args.size)
     parse_camera(args.camera)  # fail before the (slower) face build
     if not args.quiet:
         print(f"facer render: loading {args.face or 'the built-in face'} ...", file=sys.stderr)
     face = with_au_map(load_face(args.face, identity=args.identity), args.au_map)
+    face = with_render_dofs(face)  # --pose may set the lights, skin tint and camera
     frame = face.evaluate(pose_values(face, args))
     with Scene(face, camera=args.camera, size=size, aa=args.aa) as scene:
         image = scene.render(frame)
