@@ -67,7 +67,7 @@ def test_compose_sheet_refuses_wrong_tiles():
 @pytest.fixture
 def rig_face(monkeypatch):
     rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None: rig)
+    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None, **options: rig)
     return rig
 
 

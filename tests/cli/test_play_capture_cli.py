@@ -17,7 +17,7 @@ ROWS = ["1, 0, 0.000, 0.98, 1, 0.3, 0.0, 0, 0, 500, 0.0, -0.4, 0.0, 0.0, 0.0",
 @pytest.fixture
 def rig_face(monkeypatch):
     rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None: rig)
+    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None, **options: rig)
     return rig
 
 

@@ -22,7 +22,7 @@ keys = [[0.0, 0.0], [0.9, 1.0]]
 @pytest.fixture
 def rig_face(monkeypatch):
     rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None: rig)
+    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None, **options: rig)
     return rig
 
 

@@ -15,7 +15,7 @@ from facer import testrig
 def rig_face(monkeypatch):
     """Make ``--face``/the built-in face the small test rig (fast to build and render)."""
     rig = testrig.test_rig(16)
-    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None: rig)
+    monkeypatch.setattr("facer.io.faces.load_face", lambda path=None, **options: rig)
     return rig
 
 
