@@ -93,3 +93,25 @@ def test_the_same_clip_gives_the_same_bytes(tmp_path, rig_face, clip):
         assert main(["play", str(clip), "-o", str(out), "--size", "64x48", "--camera",
                      "three-quarter", "--quality", "5", "-q"]) == 0
     assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.render
+def test_play_keys_render_dofs(tmp_path, rig_face, capsys):
+    """A clip keys the lights and the camera of any face facer play renders."""
+    import imageio.v3 as iio
+    import numpy as np
+
+    path = tmp_path / "dim.toml"
+    path.write_text('name = "dim"\nfps = 4\n[[channel]]\ntarget = "light.key"\n'
+                    'keys = [[0.0, 1.0], [1.0, 0.0]]\n[[channel]]\ntarget = "camera.azimuth"\n'
+                    'keys = [[0.0, 0.0], [1.0, 0.0]]\n')
+    out = tmp_path / "frames"
+    assert main(["play", str(path), "-o", f"{out}/", "--size", "64x48", "--aa", "none",
+                 "-q"]) == 0
+    means = [iio.imread(f).astype(float).mean() for f in sorted(out.glob("frame_*.png"))]
+    assert len(means) == 5
+    assert all(b < a for a, b in zip(means, means[1:])), means
+    path.write_text(path.read_text().replace('"light.key"', '"light.kee"'))
+    assert main(["play", str(path), "-o", f"{out}/", "--size", "64x48", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "light.kee" in err and "light.key" in err
