@@ -99,7 +99,6 @@ def test_the_same_clip_gives_the_same_bytes(tmp_path, rig_face, clip):
 def test_play_keys_render_dofs(tmp_path, rig_face, capsys):
     """A clip keys the lights and the camera of any face facer play renders."""
     import imageio.v3 as iio
-    import numpy as np
 
     path = tmp_path / "dim.toml"
     path.write_text('name = "dim"\nfps = 4\n[[channel]]\ntarget = "light.key"\n'
