@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import RESOLUTION
+RESOLUTION = 4000  # the identity tests' resolution (tests/identity/conftest.py)
 
 SIZE = (80, 64)
 
