@@ -4,13 +4,15 @@
     items[0].id, items[0].expression, items[0].identity, items[0].camera
 
 Axes: the product of the ``[axes]`` lists in the order expression, identity, camera (camera
-varies fastest). Sample: ``count`` items drawn as :mod:`facer.batch.sweep` describes. The id
+varies fastest). Sample: ``count`` items drawn as :mod:`facer.batch.sweep` describes; an
+identity drawn as ``random`` becomes ``random:N`` with N = :func:`random_seed`. The id
 of item ``i`` is ``i`` zero-padded to at least 6 digits, so ids sort as the items do and stay
 the same while the sweep does.
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 from dataclasses import asdict, dataclass
@@ -19,7 +21,7 @@ import numpy as np
 
 from facer.batch.sweep import Sweep
 
-__all__ = ["Item", "expand", "id_width"]
+__all__ = ["Item", "expand", "id_width", "random_seed"]
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,14 @@ def expand(sweep: Sweep) -> list[Item]:
     return _draws(sweep)
 
 
+def random_seed(seed: int, index: int) -> int:
+    """The identity seed of sample item ``index`` whose identity is ``random``: the first 31
+    bits of ``sha256("SEED:INDEX")`` (big-endian), so the item's spec is ``random:N``, the
+    person any other command draws from that spec."""
+    digest = hashlib.sha256(f"{int(seed)}:{int(index)}".encode()).digest()
+    return int.from_bytes(digest[:4], "big") >> 1
+
+
 def _fmt(x: float, digits: int) -> str:
     s = f"{round(x, digits) + 0.0:.{digits}f}".rstrip("0").rstrip(".")
     return "0" if s in ("-0", "") else s
@@ -94,7 +104,8 @@ def _draws(sweep: Sweep) -> list[Item]:
         expressions = [options[k] for k in pick]
     ids = s.identity if s.identity is not None else sweep.axes["identity"]
     pick = np.minimum((U[:, n_expr] * len(ids)).astype(np.int64), len(ids) - 1)
-    identities = [ids[k] for k in pick]
+    identities = [ids[k] if ids[k] != "random" else f"random:{random_seed(s.seed, i)}"
+                  for i, k in enumerate(pick)]
     if s.camera is not None:
         (z0, z1), (e0, e1) = s.camera
         az = z0 + U[:, n_expr + 1] * (z1 - z0)

@@ -17,19 +17,22 @@ Schema (every key but ``name`` optional)::
     png_compression = 1       # zlib level of the pictures, 0..9 (1: 3x faster than 6, +25 %)
     [axes]                    # every combination of the lists (expression, identity, camera)
     expression = ["preset:happiness", "aus:1C+2C+5B+26", "at:0.7,0.3", "clip:clips/smile.toml"]
-    identity = ["builtin", "faces/head.glb"]
+    identity = ["builtin", "random:1", "old_woman", "age=70,melanin=0.8", "faces/head.glb"]
     camera = ["front", "three-quarter", "20,10"]
     [sample]                  # instead of the product: `count` seeded random items
     count = 1000
     seed = 7
     aus = { AU1 = [0, 1], AU12 = [0, 1] }     # uniform intensities (or `plane`, not both)
     plane = "disc"            # "disc" | "square" | { valence = [lo, hi], arousal = [lo, hi] }
-    identity = ["builtin"]    # uniform choice among identity specs
+    identity = "random"       # a random identity per item; or a list to choose from
     camera = { azimuth = [-40, 40], elevation = [-10, 15] }
 
 Expression specs are the strings the other commands take: ``neutral``,
 ``preset:NAME[:VARIANT]``, ``aus:CODE`` (a FACS code), ``at:VALENCE,AROUSAL`` and, for clips,
-``clip:PATH``. Identity specs: ``builtin`` or a face file (as ``--face`` takes it). Camera
+``clip:PATH``. Identity specs: ``builtin`` (the built-in face, the default identity), the
+specs ``--identity`` takes (``NAME`` of presets/identities, ``FILE.toml``, ``random:SEED``,
+``key=value,...``) or a face file (as ``--face`` takes it); ``[sample]`` also takes ``random``
+(a seed per item: :func:`facer.batch.items.random_seed`). Camera
 specs: a preset name or ``"AZIMUTH,ELEVATION"`` degrees. Paths are relative to the sweep file.
 
 With ``[sample]``, what the table samples is drawn per item; what it does not sample is drawn
@@ -52,13 +55,14 @@ from facer.errors import FacerError, FormatError
 from facer.tomlpos import TomlPositions, loads, read_toml
 
 __all__ = ["Sweep", "Sample", "load_sweep", "parse_text", "parse_sweep", "KINDS",
-           "EXPRESSION_FORMS", "IDENTITY_FORMS"]
+           "EXPRESSION_FORMS", "IDENTITY_FORMS", "identity_of"]
 
 KINDS = ("still", "clip")
 EXPRESSION_FORMS = ("neutral", "preset:NAME[:VARIANT]", "aus:CODE", "at:VALENCE,AROUSAL",
                     "clip:PATH")
-IDENTITY_FORMS = ("builtin", "a face file (.glb, .gltf, .skin, a neutral .obj or an OBJ "
-                  "folder)")
+IDENTITY_FORMS = ("builtin", "NAME (facer identity list)", "FILE.toml (an identity file)",
+                  "random:SEED", "key=value,...", "a face file (.glb, .gltf, .skin, a neutral "
+                  ".obj or an OBJ folder)", "random ([sample] only)")
 PLANE_SHAPES = ("disc", "square")
 _TOP = ("name", "kind", "size", "fps", "duration", "aa", "resolution", "method", "masks",
         "png_compression", "axes", "sample")
@@ -72,7 +76,8 @@ class Sample:
 
     aus : {AU key: (lo, hi)} uniform intensity ranges, or None.
     plane : ("disc" | "square" | "box", (v_lo, v_hi), (a_lo, a_hi)), or None.
-    identity : identity specs to choose from uniformly, or None.
+    identity : identity specs to choose from uniformly (``random``: a seeded random
+        identity per item), or None.
     camera : ((az_lo, az_hi), (el_lo, el_hi)) degrees, or None.
     """
 
@@ -250,14 +255,14 @@ def _range(value: Any, where: tuple, pos: TomlPositions, what: str, lo: float,
 
 
 def _check_spec(axis: str, spec: Any, where: tuple, pos: TomlPositions, base: Path, kind: str,
-                refs: list[Path]) -> None:
+                refs: list[Path], sampled: bool = False) -> None:
     if not isinstance(spec, str) or not spec.strip():
         raise pos.error(f"{axis}: expected a spec string, got {spec!r}", where, True)
     try:
         if axis == "expression":
             ref = check_expression(spec, base, kind, pos, where)
         elif axis == "identity":
-            ref = check_identity(spec, base)
+            ref = check_identity(spec, base, sampled)
         else:
             from facer.render.scene import parse_camera
 
@@ -325,22 +330,53 @@ def parse_point(text: str) -> tuple[float, float]:
     return v, a
 
 
-def check_identity(spec: str, base: Path) -> Path | None:
-    """Validate an identity spec: ``builtin`` or a face file; returns the file, if any."""
-    if spec == "builtin":
-        return None
-    p = Path(spec) if Path(spec).is_absolute() else base / spec
+def identity_of(spec: str, base: Path, sampled: bool = False):
+    """What an identity spec names: ``("builtin", None, None)``, ``("identity", Identity,
+    file or None)`` (a NAME, FILE.toml, random:SEED or key=value,... of the identity space,
+    and the file it was read from) or ``("face", None, face file)``. With ``sampled``,
+    ``random`` (a seed drawn per item, :mod:`facer.batch.items`) gives ``("random", None,
+    None)``. Paths are relative to ``base``; problems are :class:`FacerError`."""
+    from facer.errors import UnknownNameError
+    from facer.identity.params import load_identity_file, parse_spec, shipped_identities
+
+    text = spec.strip()
+    if text == "builtin":
+        return "builtin", None, None
+    if text == "random":
+        if sampled:
+            return "random", None, None
+        raise FacerError("'random' draws a new identity per item, so it belongs in [sample] "
+                         "(identity = \"random\"); on [axes] give its seed: random:SEED")
+    if ">" in text:
+        raise FacerError("an identity morph (A>B) is a clip's DOF, not one identity; list "
+                         "the identities instead")
+    if text.startswith("random:") or "=" in text:
+        return "identity", parse_spec(text), None
+    p = Path(text) if Path(text).is_absolute() else base / text
+    if text.lower().endswith(".toml"):
+        if not p.is_file():
+            raise FacerError(f"identity file not found: {p}")
+        return "identity", load_identity_file(p)[0], p
     if p.exists():
         from facer.io.faces import face_kind
 
         face_kind(p)
-        return p
-    looks_like_file = any(c in spec for c in "/\\.")
-    if looks_like_file:
+        return "face", None, p
+    if any(c in text for c in "/\\."):
         raise FacerError(f"face file not found: {p}")
-    raise FacerError(f"expected {IDENTITY_FORMS[0]} or {IDENTITY_FORMS[1]}; got {spec!r}, "
-                     "which is neither (this facer has no generated identities such as "
-                     "'random:N' or named ones: give face files for other faces)")
+    shipped = shipped_identities()
+    if text not in shipped:
+        forms = ["builtin", "random:SEED", "key=value,...", "FILE.toml", "a face file"]
+        if sampled:
+            forms.insert(1, "random")
+        raise UnknownNameError("identity", [text], sorted(shipped) + forms)
+    return "identity", load_identity_file(shipped[text])[0], shipped[text]
+
+
+def check_identity(spec: str, base: Path, sampled: bool = False) -> Path | None:
+    """Validate an identity spec (see :func:`identity_of`); returns the file it names, if any
+    (a face file, an identity file or a named identity's file: they enter the sweep's hash)."""
+    return identity_of(spec, base, sampled)[2]
 
 
 def _parse_sample(table: Any, pos: TomlPositions, base: Path, kind: str,
@@ -404,7 +440,7 @@ def _parse_sample(table: Any, pos: TomlPositions, base: Path, kind: str,
         for k, spec in enumerate(t):
             where = ("sample", "identity", k) if isinstance(table["identity"], list) else \
                 ("sample", "identity")
-            _check_spec("identity", spec, where, pos, base, kind, refs)
+            _check_spec("identity", spec, where, pos, base, kind, refs, sampled=True)
         identity = tuple(t)
     if "camera" in table:
         t = table["camera"]

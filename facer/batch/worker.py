@@ -4,10 +4,13 @@
     render_chunk(sweep, items, out="dataset/")        # writes them itself: [(id, None), ...]
 
 A worker keeps what is costly to make between items (module state, one copy per process):
-built faces (per identity and resolution), their scenes and mask renderers (per face, size
-and anti-aliasing; the camera is re-aimed per item), emotion planes and AU readers. A scene
-re-aimed gives the same pixels as a new one (a test checks), so what a worker rendered before
-never changes an item's bytes.
+built faces (per identity and resolution: the last :data:`KEEP_FACES` used), and with each
+face its scenes and mask renderers (per size and anti-aliasing; the camera is re-aimed per
+item), emotion planes and AU reader. An identity of the identity space is built by
+:func:`facer.identity.identity_face`, which also keeps its warped arrays on disk (the render
+cache's folder), so another worker or a later run loads it instead of warping again. A scene
+re-aimed gives the same pixels as a new one, and a face loaded from the disk cache the pixels
+of one built (tests check), so what a worker rendered before never changes an item's bytes.
 
 Files of an item, in the order they are written (the label last: its presence marks the item
 done): ``images/<id>.png`` (stills) or ``clips/<id>.mp4``, ``masks/<id>.png`` (stills) or
@@ -28,6 +31,7 @@ import io
 import json
 import os
 import tempfile
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -39,12 +43,29 @@ from facer.batch.sweep import Sweep, parse_point
 __all__ = ["render_chunk", "render_item", "auto_resolution", "face_resolution",
            "write_files", "clear_caches"]
 
-_FACES: dict = {}
-_SCENES: dict = {}
-_PLANES: dict = {}
-_READERS: dict = {}
-_IDENT: dict = {}
+_FACES: OrderedDict = OrderedDict()   # face key -> _Kept, the last KEEP_FACES used
+_SPECS: dict = {}                     # (identity spec, base) -> identity_of(...)
+KEEP_FACES = 8
 RES_PER_PIXEL2 = 0.078
+
+
+class _Kept:
+    """A built face and what is made from it: scenes with their mask renderers (by size,
+    anti-aliasing and masks), the AU reader and emotion planes (by method)."""
+
+    def __init__(self, face, label: dict) -> None:
+        self.face = face
+        self.label = label
+        self.scenes: dict = {}
+        self.reader = None
+        self.planes: dict = {}
+
+    def close(self) -> None:
+        for scene, masks in self.scenes.values():
+            if masks is not None:
+                masks.close()
+            scene.close()
+        self.scenes.clear()
 
 
 def auto_resolution(size) -> int:
@@ -62,34 +83,71 @@ def face_resolution(sweep: Sweep) -> int:
 
 def clear_caches() -> None:
     """Close the kept scenes and forget kept faces (tests; a worker keeps them)."""
-    for scene, masks in _SCENES.values():
-        if masks is not None:
-            masks.close()
-        scene.close()
-    for d in (_FACES, _SCENES, _PLANES, _READERS, _IDENT):
-        d.clear()
+    for kept in _FACES.values():
+        kept.close()
+    _FACES.clear()
+    _SPECS.clear()
 
 
-def _face(sweep: Sweep, identity: str):
-    res = face_resolution(sweep)
-    key = (identity, res) if identity == "builtin" else (str(sweep.resolve(identity)), None)
-    hit = _FACES.get(key)
+def _identity(sweep: Sweep, spec: str):
+    """``identity_of(spec)`` of the sweep, kept (a named identity's file is read once)."""
+    from facer.batch.sweep import identity_of
+
+    key = (spec, str(sweep.base))
+    hit = _SPECS.get(key)
     if hit is None:
-        if identity == "builtin":
-            from facer.face import builtin_face
+        if len(_SPECS) >= 4096:
+            _SPECS.clear()
+        hit = _SPECS[key] = identity_of(spec, sweep.base)
+    return hit
 
-            face = builtin_face(res)
-            label = {"name": "builtin", "resolution": res}
-        else:
+
+def _kept(sweep: Sweep, spec: str) -> tuple[_Kept, dict]:
+    """The kept face of identity ``spec`` and the item's ``identity`` label."""
+    kind, ident, path = _identity(sweep, spec)
+    res = face_resolution(sweep)
+    if kind == "face":
+        key: tuple = ("face", str(path))
+    elif kind == "identity" and not ident.is_default:
+        key = ("identity", ident.digest(), res)
+    else:
+        key = ("builtin", res)
+    kept = _FACES.get(key)
+    if kept is None:
+        if kind == "face":
             from facer.io.faces import load_face
 
-            path = sweep.resolve(identity)
             face = load_face(path)
-            label = {"name": face.name, "file": identity, "sha256": _file_hash(path)}
+            label = {"name": face.name, "file": spec, "sha256": _file_hash(path)}
+        else:
+            from facer.face import builtin_face
+
+            face = builtin_face(res) if key[0] == "builtin" else builtin_face(res, identity=ident)
+            label = {"resolution": res}
         label.update(vertices=int(face.mesh.n_vertices),
                      triangles=int(len(face.mesh.triangles)))
-        hit = _FACES[key] = (face, label)
-    return hit
+        kept = _FACES[key] = _Kept(face, label)
+        while len(_FACES) > KEEP_FACES:
+            _FACES.popitem(last=False)[1].close()
+    else:
+        _FACES.move_to_end(key)
+    if kind == "face":
+        carried = getattr(kept.face, "identity", None)   # a facer export carries its own
+        label = dict(kept.label)
+        if carried is not None:
+            label["values"] = dict(carried.values)
+        return kept, label
+    if kind == "builtin":
+        from facer.identity.params import Identity
+
+        name, values = "builtin", Identity().values
+    else:
+        name, values = ident.name, ident.values
+    label = {"name": name}
+    if path is not None and not spec.strip() == ident.name:   # FILE.toml: the file given
+        label["file"] = spec
+    label.update(values=dict(values), **kept.label)
+    return kept, label
 
 
 def _file_hash(path: Path) -> str:
@@ -100,43 +158,43 @@ def _file_hash(path: Path) -> str:
     return h.hexdigest()
 
 
-def _scene(sweep: Sweep, identity: str, face, size):
-    key = (identity, face_resolution(sweep), tuple(size), sweep.aa, sweep.masks)
-    hit = _SCENES.get(key)
+def _scene(sweep: Sweep, kept: _Kept, size):
+    key = (tuple(size), sweep.aa, sweep.masks)
+    hit = kept.scenes.get(key)
     if hit is None:
         from facer.render.masks import PartMasks
         from facer.render.scene import Scene
 
-        scene = Scene(face, camera="front", size=size, aa=sweep.aa)
+        scene = Scene(kept.face, camera="front", size=size, aa=sweep.aa)
         masks = PartMasks(scene) if sweep.masks else None
-        hit = _SCENES[key] = (scene, masks)
+        hit = kept.scenes[key] = (scene, masks)
     return hit
 
 
-def _reader(face):
+def _reader(kept: _Kept):
+    face = kept.face
     if face.au_map is None:
         return None
-    hit = _READERS.get(id(face))
-    if hit is None:
-        hit = _READERS[id(face)] = (face, AUReader(face.au_map, face.dofs))
-    return hit[1]
+    if kept.reader is None:
+        kept.reader = AUReader(face.au_map, face.dofs)
+    return kept.reader
 
 
-def _plane(face, method):
-    key = (id(face), method)
-    hit = _PLANES.get(key)
+def _plane(kept: _Kept, method):
+    hit = kept.planes.get(method)
     if hit is None:
         from facer.emotion import EmotionPlane
 
-        hit = _PLANES[key] = (face, EmotionPlane.for_character(face, method=method))
-    return hit[1]
+        hit = kept.planes[method] = EmotionPlane.for_character(kept.face, method=method)
+    return hit
 
 
-def _expression(sweep: Sweep, face, spec: str):
+def _expression(sweep: Sweep, kept: _Kept, spec: str):
     """``(values (T, K) or None, requested AUs {key: value} or None, extra labels, clip)``:
     T = 1 values for a pose; a clip spec gives its Clip instead."""
     from facer.errors import FacerError
 
+    face = kept.face
     dofs = face.dofs
     form, _, rest = spec.partition(":")
     extra: dict = {}
@@ -166,7 +224,7 @@ def _expression(sweep: Sweep, face, spec: str):
         from facer.emotion import load_presets
 
         point = np.array([parse_point(rest)])
-        plane = _plane(face, sweep.method)
+        plane = _plane(kept, sweep.method)
         values = plane.blend(point)
         if plane.dof_names != dofs.names:
             values = dofs.remap(values, plane.dof_names)
@@ -214,23 +272,24 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
     from facer.render.masks import mask_png
     from facer.render.scene import parse_camera
 
-    face, ident = _face(sweep, item.identity)
+    kept, ident = _kept(sweep, item.identity)
+    face = kept.face
     size = sweep.size
-    scene, masks = _scene(sweep, item.identity, face, size)
+    scene, masks = _scene(sweep, kept, size)
     az, el = parse_camera(item.camera)
     scene.set_camera((az, el))
     V, angle = _view(scene)
     cam = camera_labels(V, angle, size, az, el)
     R = np.array(cam["extrinsics"]["R"])
     t = np.array(cam["extrinsics"]["t"])
-    values, aus, extra, clip = _expression(sweep, face, item.expression)
-    reader = _reader(face)
+    values, aus, extra, clip = _expression(sweep, kept, item.expression)
+    reader = _reader(kept)
     label: dict = {"id": item.id, "index": item.index,
                    "spec": {"expression": item.expression, "identity": item.identity,
                             "camera": item.camera},
                    "kind": sweep.kind}
     files: dict[str, bytes] = {}
-    res = face_resolution(sweep) if item.identity == "builtin" else None
+    res = ident.get("resolution")
     render = {"size": list(size), "aa": sweep.aa, "face_resolution": res,
               "vertices": ident["vertices"], "triangles": ident["triangles"],
               "png_compression": sweep.png_compression}
