@@ -1,0 +1,183 @@
+"""Identities on the batch identity axis: every spec the other commands take, seeded random
+identities per sampled item, labels with the identity's values, kept faces, the on-disk
+identity cache, and the same bytes on both engines."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import textwrap
+
+import pytest
+
+from batch_helpers import tree, write_sweep
+
+AUNT = textwrap.dedent("""\
+    description = "a woman in her late fifties"
+    [identity]
+    sex = 0.9
+    age = 58
+    melanin = 0.45
+    """)
+
+
+def _load(folder, text):
+    from facer.batch.sweep import load_sweep
+
+    return load_sweep(write_sweep(folder, text))
+
+
+def test_every_identity_spec_on_the_axes(tmp_path, monkeypatch):
+    """NAME, FILE.toml (relative to the sweep, whatever the working folder), random:SEED and
+    key=value name the identities `--identity` names; the identity file enters the hash."""
+    from facer.batch.items import expand
+    from facer.batch.sweep import identity_of
+    from facer.identity import parse_spec
+
+    (tmp_path / "ids").mkdir()
+    (tmp_path / "ids" / "aunt.toml").write_text(AUNT)
+    monkeypatch.chdir(tmp_path / "ids")            # not the sweep's folder
+    text = ('name = "x"\n[axes]\nidentity = ["builtin", "old_woman", "ids/aunt.toml", '
+            '"random:7", "age=70,melanin=0.8"]\n')
+    sweep = _load(tmp_path, text)
+    assert [it.identity for it in expand(sweep)] == list(sweep.axes["identity"])
+    kinds = [identity_of(spec, sweep.base) for spec in sweep.axes["identity"]]
+    assert [k for k, _, _ in kinds] == ["builtin"] + ["identity"] * 4
+    _, aunt, path = kinds[2]
+    assert path == tmp_path / "ids" / "aunt.toml"
+    assert aunt.values == parse_spec(path).values and aunt["age"] == 58.0
+    for spec, (_, ident, _) in zip(["old_woman", "random:7", "age=70,melanin=0.8"],
+                                   [kinds[1], kinds[3], kinds[4]]):
+        assert ident.values == parse_spec(spec).values
+    before = sweep.sha256
+    (tmp_path / "ids" / "aunt.toml").write_text(AUNT.replace("age = 58", "age = 59"))
+    assert _load(tmp_path, text).sha256 != before
+
+
+def test_sampled_random_identities_follow_the_stated_rule(tmp_path):
+    """`identity = "random"` gives item i the spec random:N, N the first 31 bits of
+    sha256("SEED:i"); a larger count keeps the items, another seed changes them."""
+    from facer.batch.items import expand
+
+    text = 'name = "x"\n[sample]\ncount = {n}\nseed = {seed}\nidentity = {ids}\n'
+    items = expand(_load(tmp_path, text.format(n=40, seed=7, ids='"random"')))
+    for it in items:
+        n = int.from_bytes(hashlib.sha256(f"7:{it.index}".encode()).digest()[:4], "big") >> 1
+        assert it.identity == f"random:{n}"
+    assert len({it.identity for it in items}) == 40
+    assert expand(_load(tmp_path, text.format(n=10, seed=7, ids='"random"'))) == items[:10]
+    other = expand(_load(tmp_path, text.format(n=10, seed=8, ids='"random"')))
+    assert not {it.identity for it in other} & {it.identity for it in items}
+    mixed = expand(_load(tmp_path, text.format(n=200, seed=1,
+                                               ids='["random", "young_man", "builtin"]')))
+    counts = {"random": 0, "young_man": 0, "builtin": 0}
+    for it in mixed:
+        counts["random" if it.identity.startswith("random:") else it.identity] += 1
+    assert all(40 < c < 95 for c in counts.values()), counts
+
+
+@pytest.fixture()
+def fresh_cache(tmp_path, monkeypatch):
+    """An empty on-disk identity cache, no faces kept in this process (nor after)."""
+    from facer.batch.worker import clear_caches
+    from facer.identity.cache import clear_memory
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("FACER_CACHE_DIR", str(cache))
+    clear_caches()
+    clear_memory()
+    yield cache
+    clear_caches()
+    clear_memory()
+
+
+IDENTITY_SWEEP = textwrap.dedent("""\
+    name = "ids"
+    size = [48, 48]
+    aa = "none"
+    resolution = 2000
+    [axes]
+    expression = ["aus:12C+26", "neutral"]
+    identity = ["random:3", "old_woman", "builtin"]
+    """)
+
+
+@pytest.mark.render
+def test_labels_kept_faces_and_the_disk_cache(tmp_path, fresh_cache, monkeypatch):
+    """Labels carry the identity's name and every parameter; a worker builds each identity
+    once (and with only one face kept, rebuilds without changing a byte); a second process
+    loads the identity from the disk cache instead of warping it, with the same bytes."""
+    import facer.identity.apply as apply_mod
+    from facer.batch import worker
+    from facer.batch.items import expand
+    from facer.identity import parse_spec
+    from facer.identity.cache import clear_memory
+    from facer.render.masks import read_mask_png
+
+    built = []
+    real = apply_mod.apply_identity
+
+    def counting(face, identity, materials=None):
+        built.append(identity.name)
+        return real(face, identity, materials)
+
+    monkeypatch.setattr(apply_mod, "apply_identity", counting)
+    sweep = _load(tmp_path, IDENTITY_SWEEP)
+    items = expand(sweep)
+    first = {it.id: worker.render_item(sweep, it) for it in items}
+    assert sorted(built) == ["old_woman", "random:3"]       # once each, for two items each
+    faces = [p for p in fresh_cache.glob("identity-*.npy") if "colours" not in p.name]
+    assert len(faces) == 2                                   # their warped arrays, on disk
+    labels = {it.identity: json.loads(first[it.id][f"labels/{it.id}.json"]) for it in items}
+    for spec, name in [("random:3", "random:3"), ("old_woman", "old_woman"),
+                       ("builtin", "builtin")]:
+        ident = labels[spec]["identity"]
+        want = parse_spec(None if spec == "builtin" else spec).values
+        assert ident["name"] == name and ident["resolution"] == 2000
+        assert ident["values"].keys() == want.keys()
+        assert all(abs(ident["values"][k] - v) <= 5e-5 for k, v in want.items())
+        assert labels[spec]["render"]["face_resolution"] == 2000
+    assert labels["old_woman"]["identity"]["values"]["age"] == 72.0
+    pictures = {it.identity: first[it.id][f"images/{it.id}.png"] for it in items
+                if it.expression == "neutral"}
+    assert len(set(pictures.values())) == 3                  # three people, three pictures
+    for it in items:                                         # every mask sees a face
+        ids = read_mask_png(first[it.id][f"masks/{it.id}.png"])
+        assert ids[24, 24] != 0 and ids[0, 0] == 0
+
+    monkeypatch.setattr(worker, "KEEP_FACES", 1)             # evicted between every item
+    worker.clear_caches()
+    again = {it.id: worker.render_item(sweep, it) for it in reversed(items)}
+    assert again == first
+    worker.clear_caches()
+    clear_memory()                                           # a new process, a warm disk
+    built.clear()
+    loaded = {it.id: worker.render_item(sweep, it) for it in items}
+    assert built == [] and loaded == first
+
+
+@pytest.mark.render
+def test_identities_give_the_same_bytes_on_both_engines(tmp_path, fresh_cache):
+    """A sampled sweep with random identities: a process pool of 2 and a Dask LocalCluster
+    of 2 (gathering the bytes) write the folder a one-process run writes."""
+    from facer.batch.run import run_batch
+
+    sweep = _load(tmp_path, IDENTITY_SWEEP.split("[axes]")[0] + textwrap.dedent("""\
+        [sample]
+        count = 3
+        seed = 5
+        identity = ["random", "young_woman"]
+        aus = { AU12 = [0, 1] }
+        """))
+    ref = tmp_path / "one"
+    assert run_batch(sweep, ref, engine="local", workers=1).rendered == 3
+    specs = [json.loads(line)["spec"]["identity"]
+             for line in (ref / "labels.jsonl").read_text().splitlines()]
+    assert any(s.startswith("random:") for s in specs)
+    pool = tmp_path / "pool"
+    assert run_batch(sweep, pool, engine="local", workers=2).rendered == 3
+    assert tree(pool) == tree(ref)
+    pytest.importorskip("dask.distributed", reason="the dask extra is not installed")
+    dask = tmp_path / "dask"
+    assert run_batch(sweep, dask, engine="dask", workers=2, gather=True).rendered == 3
+    assert tree(dask) == tree(ref)
