@@ -1,7 +1,7 @@
 """Where items render: ``local`` (a process pool) or ``dask`` (dask.distributed).
 
-Both send work out in chunks of items (:func:`chunked`) to workers that keep their built faces
-and scenes between chunks (:mod:`facer.batch.worker`), and hand each finished chunk to
+Both send work out in chunks of items (:func:`chunked`, the items of one identity together) to
+workers that keep their built faces and scenes between chunks (:mod:`facer.batch.worker`), and hand each finished chunk to
 ``on_result(id, files)``: ``files`` is ``{relative path: bytes}`` when the bytes came back to
 the client (which then writes them), or None when the worker wrote them into the shared output
 folder itself. Items render the same bytes on any worker, so neither the engine nor the number
@@ -42,7 +42,16 @@ def chunk_size(n_items: int, workers: int) -> int:
 
 
 def chunked(items: list[Item], size: int) -> list[list[Item]]:
-    return [items[i:i + size] for i in range(0, len(items), size)]
+    """``items`` in chunks of ``size``, the items of one identity together (identities in
+    the order they first appear, items in order within each): a worker's chunk then needs one
+    face and scene where it can, whatever the order of the axes. Each item renders the same
+    bytes wherever and whenever it runs, and ``labels.jsonl`` is assembled in item order, so
+    the order work goes out in changes nothing in the dataset."""
+    first: dict[str, int] = {}
+    for it in items:
+        first.setdefault(it.identity, len(first))
+    ordered = sorted(items, key=lambda it: (first[it.identity], it.index))
+    return [ordered[i:i + size] for i in range(0, len(ordered), size)]
 
 
 @contextlib.contextmanager

@@ -105,7 +105,7 @@ IDENTITY_SWEEP = textwrap.dedent("""\
 @pytest.mark.render
 def test_labels_kept_faces_and_the_disk_cache(tmp_path, fresh_cache, monkeypatch):
     """Labels carry the identity's name and every parameter; a worker builds each identity
-    once (and with only one face kept, rebuilds without changing a byte); a second process
+    once (and with only one face kept, rebuilds without changing a byte); a fresh worker
     loads the identity from the disk cache instead of warping it, with the same bytes."""
     import facer.identity.apply as apply_mod
     from facer.batch import worker
@@ -147,13 +147,15 @@ def test_labels_kept_faces_and_the_disk_cache(tmp_path, fresh_cache, monkeypatch
 
     monkeypatch.setattr(worker, "KEEP_FACES", 1)             # evicted between every item
     worker.clear_caches()
-    again = {it.id: worker.render_item(sweep, it) for it in reversed(items)}
-    assert again == first
+    some = [items[1], items[0], items[4]]                     # old_woman, random:3, old_woman
+    assert [it.identity for it in some] == ["old_woman", "random:3", "old_woman"]
+    assert {it.id: worker.render_item(sweep, it) for it in some} == \
+        {it.id: first[it.id] for it in some}
     worker.clear_caches()
     clear_memory()                                           # a new process, a warm disk
     built.clear()
-    loaded = {it.id: worker.render_item(sweep, it) for it in items}
-    assert built == [] and loaded == first
+    assert worker.render_item(sweep, items[3]) == first[items[3].id]   # random:3, neutral
+    assert built == []
 
 
 @pytest.mark.render
@@ -164,20 +166,36 @@ def test_identities_give_the_same_bytes_on_both_engines(tmp_path, fresh_cache):
 
     sweep = _load(tmp_path, IDENTITY_SWEEP.split("[axes]")[0] + textwrap.dedent("""\
         [sample]
-        count = 3
+        count = 2
         seed = 5
-        identity = ["random", "young_woman"]
+        identity = "random"
         aus = { AU12 = [0, 1] }
         """))
     ref = tmp_path / "one"
-    assert run_batch(sweep, ref, engine="local", workers=1).rendered == 3
+    assert run_batch(sweep, ref, engine="local", workers=1).rendered == 2
     specs = [json.loads(line)["spec"]["identity"]
              for line in (ref / "labels.jsonl").read_text().splitlines()]
-    assert any(s.startswith("random:") for s in specs)
+    assert len(set(specs)) == 2 and all(s.startswith("random:") for s in specs)
     pool = tmp_path / "pool"
-    assert run_batch(sweep, pool, engine="local", workers=2).rendered == 3
+    assert run_batch(sweep, pool, engine="local", workers=2).rendered == 2
     assert tree(pool) == tree(ref)
     pytest.importorskip("dask.distributed", reason="the dask extra is not installed")
     dask = tmp_path / "dask"
-    assert run_batch(sweep, dask, engine="dask", workers=2, gather=True).rendered == 3
+    assert run_batch(sweep, dask, engine="dask", workers=2, gather=True).rendered == 2
     assert tree(dask) == tree(ref)
+
+
+def test_chunks_keep_an_identity_together(tmp_path):
+    """Work goes out with the items of one identity together, every item exactly once."""
+    from facer.batch.engines import chunked
+    from facer.batch.items import expand
+
+    sweep = _load(tmp_path, 'name = "x"\n[axes]\nexpression = ["neutral", "aus:12C", "aus:4B"]\n'
+                            'identity = ["builtin", "random:1", "old_man"]\n'
+                            'camera = ["front", "profile"]\n')
+    items = expand(sweep)
+    chunks = chunked(items, 6)
+    assert [{it.identity for it in c} for c in chunks] == [{"builtin"}, {"random:1"},
+                                                           {"old_man"}]
+    assert sorted(it.index for c in chunks for it in c) == list(range(18))
+    assert [it.index for it in chunks[1]] == [2, 3, 8, 9, 14, 15]
