@@ -5,7 +5,8 @@
 
 Axes: the product of the ``[axes]`` lists in the order expression, identity, camera (camera
 varies fastest). Sample: ``count`` items drawn as :mod:`facer.batch.sweep` describes; an
-identity drawn as ``random`` becomes ``random:N`` with N = :func:`random_seed`. The id
+identity drawn as ``random`` becomes ``random:N`` with N = :func:`random_seed`, one drawn
+from a ``{ random = N }`` pool ``random:`` :func:`pool_seed`. The id
 of item ``i`` is ``i`` zero-padded to at least 6 digits, so ids sort as the items do and stay
 the same while the sweep does.
 """
@@ -21,7 +22,7 @@ import numpy as np
 
 from facer.batch.sweep import Sweep
 
-__all__ = ["Item", "expand", "id_width", "random_seed"]
+__all__ = ["Item", "expand", "id_width", "random_seed", "pool_seed"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,14 @@ def random_seed(seed: int, index: int) -> int:
     return int.from_bytes(digest[:4], "big") >> 1
 
 
+def pool_seed(seed: int, person: int) -> int:
+    """The seed of person ``person`` (0..N-1) of a ``{ random = N }`` pool: the first 31 bits
+    of ``sha256("SEED:pool:PERSON")`` (big-endian); an item drawing that person gets the spec
+    ``random:<seed>``. A larger pool keeps a smaller one's people."""
+    digest = hashlib.sha256(f"{int(seed)}:pool:{int(person)}".encode()).digest()
+    return int.from_bytes(digest[:4], "big") >> 1
+
+
 def _fmt(x: float, digits: int) -> str:
     s = f"{round(x, digits) + 0.0:.{digits}f}".rstrip("0").rstrip(".")
     return "0" if s in ("-0", "") else s
@@ -102,10 +111,16 @@ def _draws(sweep: Sweep) -> list[Item]:
         options = sweep.axes["expression"]
         pick = np.minimum((U[:, 0] * len(options)).astype(np.int64), len(options) - 1)
         expressions = [options[k] for k in pick]
-    ids = s.identity if s.identity is not None else sweep.axes["identity"]
-    pick = np.minimum((U[:, n_expr] * len(ids)).astype(np.int64), len(ids) - 1)
-    identities = [ids[k] if ids[k] != "random" else f"random:{random_seed(s.seed, i)}"
-                  for i, k in enumerate(pick)]
+    if s.identity_pool is not None:
+        m = s.identity_pool
+        pick = np.minimum((U[:, n_expr] * m).astype(np.int64), m - 1)
+        people = {int(k): f"random:{pool_seed(s.seed, int(k))}" for k in np.unique(pick)}
+        identities = [people[int(k)] for k in pick]
+    else:
+        ids = s.identity if s.identity is not None else sweep.axes["identity"]
+        pick = np.minimum((U[:, n_expr] * len(ids)).astype(np.int64), len(ids) - 1)
+        identities = [ids[k] if ids[k] != "random" else f"random:{random_seed(s.seed, i)}"
+                      for i, k in enumerate(pick)]
     if s.camera is not None:
         (z0, z1), (e0, e1) = s.camera
         az = z0 + U[:, n_expr + 1] * (z1 - z0)

@@ -24,7 +24,8 @@ Schema (every key but ``name`` optional)::
     seed = 7
     aus = { AU1 = [0, 1], AU12 = [0, 1] }     # uniform intensities (or `plane`, not both)
     plane = "disc"            # "disc" | "square" | { valence = [lo, hi], arousal = [lo, hi] }
-    identity = "random"       # a random identity per item; or a list to choose from
+    identity = "random"       # a random identity per item; or a list to choose from, or
+                              # { random = 500 }: a pool of 500 random people
     camera = { azimuth = [-40, 40], elevation = [-10, 15] }
 
 Expression specs are the strings the other commands take: ``neutral``,
@@ -64,6 +65,7 @@ IDENTITY_FORMS = ("builtin", "NAME (facer identity list)", "FILE.toml (an identi
                   "random:SEED", "key=value,...", "a face file (.glb, .gltf, .skin, a neutral "
                   ".obj or an OBJ folder)", "random ([sample] only)")
 PLANE_SHAPES = ("disc", "square")
+MAX_POOL = 1_000_000
 _TOP = ("name", "kind", "size", "fps", "duration", "aa", "resolution", "method", "masks",
         "png_compression", "axes", "sample")
 _AXES = ("expression", "identity", "camera")
@@ -78,6 +80,8 @@ class Sample:
     plane : ("disc" | "square" | "box", (v_lo, v_hi), (a_lo, a_hi)), or None.
     identity : identity specs to choose from uniformly (``random``: a seeded random
         identity per item), or None.
+    identity_pool : ``{ random = N }``: N seeded random people to choose from uniformly
+        (:func:`facer.batch.items.pool_seed`), or None.
     camera : ((az_lo, az_hi), (el_lo, el_hi)) degrees, or None.
     """
 
@@ -86,6 +90,7 @@ class Sample:
     aus: dict[str, tuple[float, float]] | None = None
     plane: tuple[str, tuple[float, float], tuple[float, float]] | None = None
     identity: tuple[str, ...] | None = None
+    identity_pool: int | None = None
     camera: tuple[tuple[float, float], tuple[float, float]] | None = None
 
 
@@ -431,12 +436,23 @@ def _parse_sample(table: Any, pos: TomlPositions, base: Path, kind: str,
         else:
             raise pos.error(f"sample.plane: expected \"disc\", \"square\" or a table, got {t!r}",
                             where, True)
-    if "identity" in table:
+    pool = None
+    if "identity" in table and isinstance(table["identity"], dict):
+        t = table["identity"]
+        where = ("sample", "identity")
+        _known_keys(t, ("random",), where, pos, "sample.identity")
+        n = t.get("random")
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_POOL:
+            raise pos.error(f"sample.identity: expected {{ random = N }}, N people in the pool "
+                            f"(a whole number in 1..{MAX_POOL}), got {n!r}",
+                            (*where, "random") if "random" in t else where, True)
+        pool = n
+    elif "identity" in table:
         t = table["identity"]
         t = [t] if isinstance(t, str) else t
         if not isinstance(t, list) or not t:
-            raise pos.error(f"sample.identity: expected identity specs (a string or a list), "
-                            f"got {t!r}", ("sample", "identity"), True)
+            raise pos.error(f"sample.identity: expected identity specs (a string or a list) or "
+                            f"{{ random = N }}, got {t!r}", ("sample", "identity"), True)
         for k, spec in enumerate(t):
             where = ("sample", "identity", k) if isinstance(table["identity"], list) else \
                 ("sample", "identity")
@@ -454,4 +470,4 @@ def _parse_sample(table: Any, pos: TomlPositions, base: Path, kind: str,
                   _range(t.get("elevation", [0, 0]), (*where, "elevation"), pos,
                          "sample.camera.elevation", -80.0, 80.0))
     return Sample(count=table["count"], seed=table["seed"], aus=aus, plane=plane,
-                  identity=identity, camera=camera)
+                  identity=identity, identity_pool=pool, camera=camera)

@@ -160,8 +160,9 @@ def test_labels_kept_faces_and_the_disk_cache(tmp_path, fresh_cache, monkeypatch
 
 @pytest.mark.render
 def test_identities_give_the_same_bytes_on_both_engines(tmp_path, fresh_cache):
-    """A sampled sweep with random identities: a process pool of 2 and a Dask LocalCluster
-    of 2 (gathering the bytes) write the folder a one-process run writes."""
+    """A sampled sweep with random identities: a Dask LocalCluster of 2 (gathering the
+    bytes; its workers load the identities from the disk cache the first run filled) writes
+    the folder the local engine writes (test_batch_engines compares a process pool)."""
     from facer.batch.run import run_batch
 
     sweep = _load(tmp_path, IDENTITY_SWEEP.split("[axes]")[0] + textwrap.dedent("""\
@@ -176,9 +177,6 @@ def test_identities_give_the_same_bytes_on_both_engines(tmp_path, fresh_cache):
     specs = [json.loads(line)["spec"]["identity"]
              for line in (ref / "labels.jsonl").read_text().splitlines()]
     assert len(set(specs)) == 2 and all(s.startswith("random:") for s in specs)
-    pool = tmp_path / "pool"
-    assert run_batch(sweep, pool, engine="local", workers=2).rendered == 2
-    assert tree(pool) == tree(ref)
     pytest.importorskip("dask.distributed", reason="the dask extra is not installed")
     dask = tmp_path / "dask"
     assert run_batch(sweep, dask, engine="dask", workers=2, gather=True).rendered == 2
@@ -199,3 +197,21 @@ def test_chunks_keep_an_identity_together(tmp_path):
                                                            {"old_man"}]
     assert sorted(it.index for c in chunks for it in c) == list(range(18))
     assert [it.index for it in chunks[1]] == [2, 3, 8, 9, 14, 15]
+
+
+def test_a_pool_of_random_people(tmp_path):
+    """`identity = { random = N }`: every item is one of N people, person k being
+    random:<first 31 bits of sha256("SEED:pool:k")>; a bad pool is a located error."""
+    from facer.batch.items import expand
+    from facer.errors import FacerError
+
+    text = 'name = "x"\n[sample]\ncount = 300\nseed = 4\nidentity = {pool}\n'
+    items = expand(_load(tmp_path, text.format(pool="{ random = 5 }")))
+    people = {f"random:{int.from_bytes(hashlib.sha256(f'4:pool:{k}'.encode()).digest()[:4], 'big') >> 1}"
+              for k in range(5)}
+    seen = [it.identity for it in items]
+    assert set(seen) == people and min(seen.count(p) for p in people) > 30
+    for bad, where in [("{ random = 0 }", ":5:23:"), ("{ randm = 5 }", ":5:14:")]:
+        with pytest.raises(FacerError) as info:
+            _load(tmp_path, text.format(pool=bad))
+        assert "sweep.toml" + where in str(info.value), str(info.value)
