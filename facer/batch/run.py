@@ -44,9 +44,12 @@ class Estimate:
     to_render: int
     seconds_per_item: float      # measured: one item rendered in this process, after a first
     setup_seconds: float         # measured: face build, scene, the first item
-    seconds: float               # to_render items on `workers` workers, plus one setup each
+    seconds: float               # to_render items and their identities on `workers` workers,
+                                 # plus one setup each
     bytes_per_item: int          # of the item rendered
     bytes: int
+    identities: int = 1          # distinct identities among the items to render
+    identity_seconds: float = 0.0  # measured: what an item of another identity costs more
 
 
 def _check(engine: str, workers: int | None) -> int:
@@ -111,7 +114,9 @@ def run_batch(sweep: Sweep, out: str | os.PathLike[str], engine: str = "local",
 def dry_run(sweep: Sweep, out: str | os.PathLike[str], workers: int | None = None,
             limit: int | None = None, measure: bool = True) -> Estimate:
     """Count what a run would render and estimate its time and disk by rendering one item
-    here (nothing is written)."""
+    here (nothing is written to ``out``), twice, and, when the items have more than one
+    identity, one item of another (what a new face and scene cost: a worker pays it per
+    identity it meets)."""
     from facer.batch import worker
 
     workers = _check("local", workers)
@@ -121,8 +126,9 @@ def dry_run(sweep: Sweep, out: str | os.PathLike[str], workers: int | None = Non
     todo = ds.missing()
     if limit is not None:
         todo = todo[:limit]
-    per = setup = 0.0
+    per = setup = per_identity = 0.0
     nbytes = 0
+    identities = len({it.identity for it in todo})
     if measure and todo:
         sample = todo[0]
         t0 = time.perf_counter()
@@ -132,12 +138,19 @@ def dry_run(sweep: Sweep, out: str | os.PathLike[str], workers: int | None = Non
         t2 = time.perf_counter()
         per, setup = t2 - t1, max(0.0, (t1 - t0) - (t2 - t1))
         nbytes = sum(len(b) for b in files.values())
+        other = next((it for it in todo if it.identity != sample.identity), None)
+        if other is not None:  # a new face and scene (its warp too, unless cached on disk)
+            t3 = time.perf_counter()
+            worker.render_item(sweep, other)
+            per_identity = max(0.0, time.perf_counter() - t3 - per)
     n = len(todo)
     parallel = min(workers, max(n, 1))
-    seconds = (per * n / parallel + setup) if n else 0.0
+    work = per * n + per_identity * max(0, identities - 1)   # each worker: one setup, then
+    seconds = (work / parallel + setup) if n else 0.0         # its share of items and faces
     return Estimate(total=len(items), done=len(items) - len(ds.missing()), to_render=n,
                     seconds_per_item=per, setup_seconds=setup, seconds=seconds,
-                    bytes_per_item=nbytes, bytes=nbytes * n)
+                    bytes_per_item=nbytes, bytes=nbytes * n, identities=identities,
+                    identity_seconds=per_identity)
 
 
 def human_bytes(n: float) -> str:

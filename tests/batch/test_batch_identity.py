@@ -157,6 +157,15 @@ def test_labels_kept_faces_and_the_disk_cache(tmp_path, fresh_cache, monkeypatch
     assert worker.render_item(sweep, items[3]) == first[items[3].id]   # random:3, neutral
     assert built == []
 
+    from facer.batch.run import dry_run                      # the estimate counts identities
+
+    worker.clear_caches()
+    est = dry_run(sweep, tmp_path / "ds", workers=1)
+    assert (est.to_render, est.identities) == (6, 3) and est.identity_seconds > 0
+    assert est.seconds == pytest.approx(est.setup_seconds + 6 * est.seconds_per_item
+                                        + 2 * est.identity_seconds)
+    assert not (tmp_path / "ds").exists()
+
 
 @pytest.mark.render
 def test_identities_give_the_same_bytes_on_both_engines(tmp_path, fresh_cache):
