@@ -55,16 +55,55 @@ def vertex_block(data: bytes, keyword: bytes) -> bytes:
     return b"".join(pattern.findall(block))
 
 
-def _parse_block(block: bytes) -> np.ndarray | None:
-    """(L, 3) numbers of ``v``/``vn`` lines, or None when the C reader refuses them."""
-    if not block:
-        return np.zeros((0, 3))
+def _split_parse(block: bytes, keyword: bytes, lines: int) -> np.ndarray | None:
+    """(lines, 3) numbers of a block of ``lines`` lines each starting with ``keyword``, or
+    None unless every line is exactly ``keyword x y z``.
+
+    The block is split into tokens once; the lines hold four tokens each exactly when every
+    fourth token is the keyword (a keyword among the numbers fails to convert below). The
+    number tokens are converted by ``float`` (numpy's conversion of a bytes token), so the
+    values are those of the line parser.
+    """
+    tokens = block.split()
+    if len(tokens) != 4 * lines or tokens[::4].count(keyword) != lines:
+        return None
+    del tokens[::4]
     try:
-        rows = np.loadtxt(io.BytesIO(block), usecols=(1, 2, 3), comments="#", ndmin=2,
-                          dtype=np.float64)
+        rows = np.array(tokens, dtype=np.float64).reshape(lines, 3)
     except ValueError:
         return None
+    return rows
+
+
+def _parse_block(block: bytes, keyword: bytes = b"v", lines: int | None = None
+                 ) -> np.ndarray | None:
+    """(L, 3) numbers of ``v``/``vn`` lines, or None when the C readers refuse them."""
+    if not block:
+        return np.zeros((0, 3))
+    rows = None
+    if lines is not None:
+        rows = _split_parse(block, keyword, lines)
+    if rows is None:
+        try:
+            rows = np.loadtxt(io.BytesIO(block), usecols=(1, 2, 3), comments="#", ndmin=2,
+                              dtype=np.float64)
+        except ValueError:
+            return None
     return rows if np.isfinite(rows).all() else None
+
+
+def _lines_block(data: bytes, starts: np.ndarray, ends: np.ndarray, which: np.ndarray
+                 ) -> bytes:
+    """The lines ``which`` (indices into ``starts``/``ends``, in order) of ``data`` as one
+    block: one slice when they are consecutive, else one slice per run of consecutive ones."""
+    if not which.size:
+        return b""
+    if which[-1] - which[0] + 1 == which.size:
+        return data[starts[which[0]]:ends[which[-1]]]
+    cut = np.flatnonzero(np.diff(which) != 1) + 1
+    first = np.concatenate(([which[0]], which[cut]))
+    last = np.concatenate((which[cut - 1], [which[-1]]))
+    return b"".join(data[a:b] for a, b in zip(starts[first].tolist(), ends[last].tolist()))
 
 
 def read_obj_points(path: PathArg, line_parser=None):
@@ -84,25 +123,32 @@ def read_obj_points(path: PathArg, line_parser=None):
         data = data[3:]
     if b"\r" in data:
         data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
-    if data.startswith((b"f ", b"f\t")):
-        split = 0
-    else:
-        space = data.find(b"\nf ")
-        tab = data.find(b"\nf\t", 0, space if space >= 0 else len(data))
-        hits = [i for i in (space, tab) if i >= 0]
-        split = min(hits) + 1 if hits else len(data)
-    head, tail = data[:split], data[split:]
-    if b"\nv" in tail:                        # vertices among the faces: read them all
-        head = data
-    face_count = tail.count(b"\nf") + tail.startswith(b"f")
+    # one table of line starts; each line's first three bytes say what it is
+    raw = np.frombuffer(data, dtype=np.uint8)
+    starts = np.flatnonzero(raw == 10) + 1
+    starts = np.concatenate(([0], starts[starts < len(data)]))
+    ends = np.append(starts[1:], len(data))
+    padded = np.zeros(len(data) + 3, dtype=np.uint8)
+    padded[:len(data)] = raw
+    c0, c1, c2 = padded[starts], padded[starts + 1], padded[starts + 2]
+    blank1 = (c1 == 32) | (c1 == 9)
+    is_v = (c0 == 118) & blank1
+    is_vn = (c0 == 118) & (c1 == 110) & ((c2 == 32) | (c2 == 9))
+    is_f = (c0 == 102) & blank1
+    f_lines = np.flatnonzero(is_f)
+    split = int(starts[f_lines[0]]) if f_lines.size else len(data)
+    tail = data[split:]
+    face_count = int(f_lines.size)
     continued = b"\\" in data and b"\\\n" in data       # a one-byte search first
     faces = None if continued else tail
     points = vn = None
-    indented = (b"\n " in head or b"\n\t" in head or head.startswith((b" ", b"\t"))) and (
-        _INDENTED_V_RE.search(head) is not None)
+    indented = bool(((c0 == 32) | (c0 == 9)).any()) and (
+        _INDENTED_V_RE.search(data) is not None)
     if not continued and not indented:
-        points = _parse_block(vertex_block(head, b"v"))
-        vn = _parse_block(vertex_block(head, b"vn")) if b"vn" in head else np.zeros((0, 3))
+        v_lines, vn_lines = np.flatnonzero(is_v), np.flatnonzero(is_vn)
+        points = _parse_block(_lines_block(data, starts, ends, v_lines), b"v", v_lines.size)
+        vn = _parse_block(_lines_block(data, starts, ends, vn_lines), b"vn", vn_lines.size)
+    del raw, padded
     if points is None or vn is None:
         if line_parser is None:
             raise FormatError("expected plain 'v x y z' lines", path)
