@@ -104,11 +104,18 @@ class MorphTarget:
             chans[cname] = v
         if s and idx.min() < 0:
             raise ShapeError(f"{where} indices: expected >= 0, got {int(idx.min())}")
-        order = np.argsort(idx, kind="stable")
-        idx = idx[order]
-        if s > 1 and (np.diff(idx) == 0).any():
-            dup = int(idx[1:][np.diff(idx) == 0][0])
-            raise ShapeError(f"{where} indices: vertex {dup} appears more than once")
+        if s < 2 or (np.diff(idx) > 0).all():          # sorted and unique already: copies
+            order = slice(None)
+            idx = idx.copy() if idx is self.indices else idx
+            pos = pos.copy() if pos is self.positions else pos
+            nrm = nrm.copy() if nrm is not None and nrm is self.normals else nrm
+            chans = {k: v.copy() if v is self.channels[k] else v for k, v in chans.items()}
+        else:
+            order = np.argsort(idx, kind="stable")
+            idx = idx[order]
+            if (np.diff(idx) == 0).any():
+                dup = int(idx[1:][np.diff(idx) == 0][0])
+                raise ShapeError(f"{where} indices: vertex {dup} appears more than once")
         object.__setattr__(self, "indices", idx)
         object.__setattr__(self, "positions", pos[order])
         object.__setattr__(self, "normals", None if nrm is None else nrm[order])
@@ -215,13 +222,17 @@ class MorphSet:
     base_channels : {name: (n,)} base values of per-vertex channels (0..1); every channel a
         target carries must be named here
     inbetweens : sequence of InBetween; combinations : sequence of Combination
+    packed : the :meth:`packed_arrays` of a MorphSet made from these same arguments (a cache
+        of its packing, e.g. on disk): used instead of packing the targets again. Their
+        shapes are checked, their values are trusted.
     """
 
     def __init__(self, base_points: np.ndarray, base_normals: np.ndarray,
                  targets: Sequence[MorphTarget] = (),
                  base_channels: Mapping[str, np.ndarray] | None = None,
                  inbetweens: Sequence[InBetween] = (),
-                 combinations: Sequence[Combination] = ()) -> None:
+                 combinations: Sequence[Combination] = (), *,
+                 packed: Mapping[str, np.ndarray] | None = None) -> None:
         self.base_points = _points("base points", base_points)
         n = self.n_vertices = self.base_points.shape[0]
         bn = _points("base normals", base_normals, n)
@@ -268,7 +279,10 @@ class MorphSet:
             self._check(shape)
         self.n_shapes = len(shapes)
         self._build_activation()
-        self._pack(shapes)
+        if packed is None:
+            self._pack(shapes)
+        else:
+            self._unpack(packed)
 
     # -- construction -------------------------------------------------------------------
     def _check(self, t: MorphTarget) -> None:
@@ -316,6 +330,40 @@ class MorphSet:
         self._N = _Attribute.pack(shapes, lambda t: t.normals, self.base_normals, n, 3,
                                   planar=True)
         self._C = _Attribute.pack(shapes, channel_deltas, self.base_channels, n, c)
+
+    _ATTRIBUTES = (("P", 3, False), ("N", 3, True), ("C", None, False))
+
+    def packed_arrays(self) -> dict[str, np.ndarray]:
+        """The packed targets, ``{"P_data", "P_indices", "P_indptr", "N_...", "C_..."}``:
+        per attribute (positions, normals, channels) the CSR arrays of its (W*n, S+1) matrix
+        (S shapes and the base; W = 3, 3, C). ``MorphSet(..., packed=these)`` rebuilds the set
+        without packing."""
+        out = {}
+        for key, _w, _planar in self._ATTRIBUTES:
+            csr = getattr(self, f"_{key}").csr
+            out[f"{key}_data"], out[f"{key}_indices"] = csr.data, csr.indices
+            out[f"{key}_indptr"] = csr.indptr
+        return out
+
+    def _unpack(self, packed: Mapping[str, np.ndarray]) -> None:
+        n = self.n_vertices
+        for key, width, planar in self._ATTRIBUTES:
+            width = len(self.channel_names) if width is None else width
+            try:
+                data, indices, indptr = (np.asarray(packed[f"{key}_{part}"])
+                                         for part in ("data", "indices", "indptr"))
+            except KeyError as exc:
+                raise ShapeError(f"packed morph set: expected array {exc.args[0]!r}, got "
+                                 f"only {sorted(packed)}") from None
+            rows = n * width
+            if (indptr.ndim != 1 or indptr.size != rows + 1 or data.shape != indices.shape
+                    or data.ndim != 1 or indptr[-1] != data.size or data.dtype != np.float32):
+                raise shape_error(f"packed morph set {key}",
+                                  f"float32 CSR arrays of a ({rows}, {self.n_shapes + 1}) "
+                                  f"matrix", f"data {data.dtype} {data.shape}, indices "
+                                  f"{indices.shape}, indptr {indptr.shape}")
+            csr = sp.csr_matrix((data, indices, indptr), shape=(rows, self.n_shapes + 1))
+            setattr(self, f"_{key}", _Attribute(csr, n, width, planar))
 
     # -- evaluation ---------------------------------------------------------------------
     def activations(self, weights: np.ndarray) -> np.ndarray:

@@ -14,8 +14,9 @@ parsed-set cache.
   see-through layers known by name; ``Mesh.materials[part]["opacity"]`` carries it to the
   renderer.
 * Cache: the parsed set (positions, normals, triangles, UVs, parts, materials, sparse
-  deltas) is stored by :mod:`facer.io.facecache`, keyed by every file's path, size and
-  modification time and by ``tol``; a second load reads one ``.npz``.
+  deltas, and the targets as :class:`~facer.morph.MorphSet` packs them) is stored by
+  :mod:`facer.io.facecache`, keyed by every file's path, size and modification time and by
+  ``tol``; a second load reads one ``.npz`` and packs nothing.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from facer.errors import FormatError
+from facer.errors import FormatError, ShapeError
 from facer.io.obj import (
     TRANSPARENT_PARTS,
     canonical_part,
@@ -41,7 +42,7 @@ __all__ = ["load_obj_set", "read_mtl", "IDENTITY_RANGE"]
 
 PathArg = str | PathLike[str]
 IDENTITY_RANGE = (-3.0, 3.0)
-_VERSION = 1
+_VERSION = 2
 
 
 def read_mtl(path: PathArg) -> dict[str, dict[str, float]]:
@@ -144,6 +145,29 @@ def _build(source, neutral, tol: float) -> dict[str, np.ndarray]:
     return arrays
 
 
+def _mesh_targets(a: dict[str, np.ndarray]):
+    """The neutral :class:`~facer.character.Mesh` and the MorphTargets of a parsed set's
+    arrays (:func:`_build`)."""
+    from facer.character import Mesh
+    from facer.morph import MorphTarget
+
+    parts = {str(p): a[f"part{k}"] for k, p in enumerate(a["part_names"])}
+    mesh = Mesh(a["points"], a["normals"], a["triangles"], a.get("uv"), parts,
+                json.loads(str(a["materials"])))
+    sizes, has_n = a["target_sizes"], a["target_has_normals"]
+    ends = np.cumsum(sizes)
+    starts = ends - sizes
+    n_ends = np.cumsum(np.where(has_n, sizes, 0))
+    n_starts = n_ends - np.where(has_n, sizes, 0)
+    targets = []
+    for i, tname in enumerate(a["target_names"]):
+        sl = slice(starts[i], ends[i])
+        nrm = a["target_normals"][n_starts[i]:n_ends[i]] if has_n[i] else None
+        targets.append(MorphTarget(str(tname), a["target_indices"][sl],
+                                   a["target_positions"][sl], nrm))
+    return mesh, targets
+
+
 def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = None,
                  tol: float = 1e-6, name: str | None = None, cache: bool = True):
     """A :class:`~facer.character.Character` from an OBJ blendshape set (a folder of OBJs or a
@@ -151,12 +175,12 @@ def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
     :func:`facer.io.obj.read_obj_set`). Rules in the module docstring; the character is named
     after the folder. ``cache=False`` reads the files even when a cached parse exists.
     """
-    from facer.character import Character, Mesh
+    from facer.character import Character
     from facer.dof import DOF, DOFSet
     from facer.facs import AUMap
     from facer.io.arkit import arkit_au_entries
     from facer.io.facecache import cached_arrays, file_key
-    from facer.morph import MorphSet, MorphTarget
+    from facer.morph import MorphSet
     from facer.rig import Rig
 
     files, folder = _source_files(source)
@@ -167,37 +191,38 @@ def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
             n = folder / n
         if n.is_file() and n.resolve() not in {f.resolve() for f in key_files}:
             key_files.append(n)
-    build = (lambda: _build(source, neutral, tol))
+    made: dict = {}
+
+    def build() -> dict[str, np.ndarray]:
+        arrays = _build(source, neutral, tol)
+        mesh, targets = _mesh_targets(arrays)
+        morphs = MorphSet(mesh.points, mesh.normals, targets)
+        made.update(mesh=mesh, targets=targets, morphs=morphs)
+        arrays.update({f"packed_{k}": v for k, v in morphs.packed_arrays().items()})
+        return arrays
+
     if cache and key_files and all(p.is_file() for p in key_files):
         key = file_key(key_files, reader="obj-set", version=_VERSION, tol=tol,
                        neutral=str(neutral) if neutral is not None else None)
         a = cached_arrays("objset", key, build)
     else:
         a = build()
-    parts = {str(p): a[f"part{k}"] for k, p in enumerate(a["part_names"])}
-    mesh = Mesh(a["points"], a["normals"], a["triangles"], a.get("uv"), parts,
-                json.loads(str(a["materials"])))
-    names = [str(x) for x in a["target_names"]]
-    ends = np.cumsum(a["target_sizes"])
-    starts = ends - a["target_sizes"]
-    has_n = a["target_has_normals"]
-    n_starts = np.cumsum(np.where(has_n, a["target_sizes"], 0)) - np.where(
-        has_n, a["target_sizes"], 0)
-    targets = []
-    for i, tname in enumerate(names):
-        sl = slice(starts[i], ends[i])
-        nrm = (a["target_normals"][n_starts[i]:n_starts[i] + a["target_sizes"][i]]
-               if has_n[i] else None)
-        targets.append(MorphTarget(tname, a["target_indices"][sl], a["target_positions"][sl],
-                                   nrm))
-    for key in ("target_indices", "target_positions", "target_normals"):
-        del a[key]                             # the targets hold their own copies
+    if made:
+        mesh, targets, morphs = made["mesh"], made["targets"], made["morphs"]
+    else:                                       # from the cache: packed already
+        mesh, targets = _mesh_targets(a)
+        packed = {k[7:]: v for k, v in a.items() if k.startswith("packed_")}
+        try:
+            morphs = MorphSet(mesh.points, mesh.normals, targets, packed=packed)
+        except ShapeError:                      # an entry of another layout: pack again
+            morphs = MorphSet(mesh.points, mesh.normals, targets)
+    names = [t.name for t in targets]
+    del a["target_indices"], a["target_positions"], a["target_normals"]
     identity = [n for n, ident in zip(names, a["target_identity"]) if ident]
     expressions = [n for n in names if n not in set(identity)]
     dofs = [DOF.morph(n) for n in expressions]
     dofs += [DOF(n, 0.0, *IDENTITY_RANGE, "identity") for n in identity]
     rig = Rig(DOFSet(dofs), morph_bindings={n: n for n in names})
-    morphs = MorphSet(mesh.points, mesh.normals, targets)
     entries = arkit_au_entries(expressions)
     au_map = AUMap(entries, name="arkit52") if entries else None
     if name is None:
