@@ -357,11 +357,16 @@ class MorphSet:
                                  f"only {sorted(packed)}") from None
             rows = n * width
             if (indptr.ndim != 1 or indptr.size != rows + 1 or data.shape != indices.shape
-                    or data.ndim != 1 or indptr[-1] != data.size or data.dtype != np.float32):
+                    or data.ndim != 1 or indptr[-1] != data.size or data.dtype != np.float32
+                    or (rows and (np.diff(indptr) < 1).any())
+                    or (rows and (indices[indptr[1:] - 1] != self.n_shapes).any())):
+                # each row ends with its base value, in the last column
                 raise shape_error(f"packed morph set {key}",
                                   f"float32 CSR arrays of a ({rows}, {self.n_shapes + 1}) "
-                                  f"matrix", f"data {data.dtype} {data.shape}, indices "
-                                  f"{indices.shape}, indptr {indptr.shape}")
+                                  f"matrix ending each row in column {self.n_shapes}",
+                                  f"data {data.dtype} {data.shape}, indices {indices.shape}"
+                                  f" (up to column {indices.max() if indices.size else '-'}),"
+                                  f" indptr {indptr.shape}")
             csr = sp.csr_matrix((data, indices, indptr), shape=(rows, self.n_shapes + 1))
             setattr(self, f"_{key}", _Attribute(csr, n, width, planar))
 

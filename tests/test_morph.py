@@ -350,3 +350,46 @@ def test_blocked_kernel_works_in_a_forked_child(monkeypatch):
     child.join(timeout=60)
     assert child.exitcode == 0
     np.testing.assert_array_equal(got, ref)
+
+
+# -- a set rebuilt from its packed arrays ------------------------------------------------------
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_set_from_packed_arrays_equals_the_packed_set(kernel):
+    ms, targets = make_set(3)
+    packed = {k: v.copy() for k, v in ms.packed_arrays().items()}
+    base_ch = {"wrinkle": np.zeros(N), "blush": np.full(N, 0.1)}
+    again = MorphSet(ms.base_points, ms.base_normals, targets, base_ch, packed=packed)
+    assert again.names == ms.names and again.channel_names == ms.channel_names
+    for k, v in again.packed_arrays().items():
+        np.testing.assert_array_equal(v, ms.packed_arrays()[k])
+    w = np.random.default_rng(4).random((5, K))
+    a, b = ms._blend(ms.activations(w), kernel), again._blend(again.activations(w), kernel)
+    for field in ("points", "normals", "channels"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    p, nrm, ch = seed_loop(ms, targets, w[2])
+    np.testing.assert_allclose(b.points[2], p, atol=1e-5)
+    np.testing.assert_allclose(b.channels[2], ch, atol=1e-6)
+
+
+def test_packed_arrays_of_another_set_are_refused():
+    ms, targets = make_set(3)
+    packed = ms.packed_arrays()
+    base_ch = {"wrinkle": np.zeros(N), "blush": np.full(N, 0.1)}
+    with pytest.raises(ShapeError, match=r"packed morph set P: expected float32 CSR arrays "
+                                         r"of a \(600, 6\) matrix"):
+        MorphSet(ms.base_points, ms.base_normals, targets[:-1], base_ch, packed=packed)
+    with pytest.raises(ShapeError, match="expected array 'C_data', got only"):
+        MorphSet(ms.base_points, ms.base_normals, targets, base_ch,
+                 packed={k: v for k, v in packed.items() if k != "C_data"})
+
+
+def test_sorted_targets_keep_copies_of_their_arrays():
+    idx, pos = np.array([1, 4, 9]), np.ones((3, 3))
+    t = MorphTarget("x", idx, pos, pos.copy())
+    pos[:] = 5.0
+    idx[0] = 2
+    np.testing.assert_array_equal(t.positions, np.ones((3, 3)))
+    np.testing.assert_array_equal(t.indices, [1, 4, 9])
+    with pytest.raises(ShapeError, match="vertex 4 appears more than once"):
+        MorphTarget("y", [4, 1, 4], np.zeros((3, 3)))

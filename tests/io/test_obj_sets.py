@@ -149,7 +149,7 @@ def test_cached_set_is_read_back_and_refreshed_when_a_file_changes(tmp_path, mon
     monkeypatch.setenv("FACER_CACHE_DIR", str(cache))
     folder = ict_like(tmp_path / "ict")
     first = load_obj_set(folder)
-    entries = list(cache.glob("objset-*.npz"))
+    entries = list(cache.glob("objset-*.arrays"))
     assert len(entries) == 1
     again = load_obj_set(folder)
     assert again.morphs.names == first.morphs.names
@@ -164,12 +164,16 @@ def test_cached_set_is_read_back_and_refreshed_when_a_file_changes(tmp_path, mon
     st_ = os.stat(folder / "jawOpen.obj")
     os.utime(folder / "jawOpen.obj", ns=(st_.st_atime_ns, st_.st_mtime_ns + 10**9))
     edited = load_obj_set(folder)
-    assert len(list(cache.glob("objset-*.npz"))) == 2
+    assert len(list(cache.glob("objset-*.arrays"))) == 2
     assert edited.evaluate({"jawOpen": 1.0}).points[0, 0, 1] == pytest.approx(-1.0)
-    # a damaged entry is rebuilt
-    for e in cache.glob("objset-*.npz"):
-        e.write_bytes(b"not a zip")
-    assert load_obj_set(folder).morphs.names == edited.morphs.names
+    # a damaged entry (cut short, or not one at all) is rebuilt
+    for damage in (lambda b: b[:-1000], lambda b: b"not a cache entry"):
+        for e in cache.glob("objset-*.arrays"):
+            e.write_bytes(damage(e.read_bytes()))
+        rebuilt = load_obj_set(folder)
+        assert rebuilt.morphs.names == edited.morphs.names
+        np.testing.assert_array_equal(rebuilt.evaluate({"jawOpen": 1.0}).points,
+                                      edited.evaluate({"jawOpen": 1.0}).points)
     monkeypatch.setenv("FACER_CACHE_DIR", "")
     assert load_obj_set(folder).morphs.names == edited.morphs.names
 
@@ -193,6 +197,9 @@ def test_fast_points_equal_float(tmp_path_factory, rows, fmt):
     "v 1 2 3 0.5 0.5 0.5\nv 4 5 6 1 1 1\nv 7 8 9 0 0 0\n",   # colours
     "v\t1\t2\t3\r\nv 4 5 6\r\nvt 0 0\r\nv 7 8 9\r\n",  # tabs, CRLF, interleaved
     "# c\nv 1 2 3 # trailing comment\n  v 4 5 6\nv 7 8 \\\n9\n",  # comment, indent, continuation
+    "v 1_0 2 3\nv 4 5 6\nv 7 8 9\n",                 # what float() reads, not loadtxt
+    "v 1 2 3 4\nv 5 6 7\nv 8 9 1 1\n",               # uneven lines
+    "v 1 2 3\nvn 0 0 1\nv 4 5 6\nvt 0 0\nv 7 8 9\nvn 0 1 0\nvn 1 0 0\n",  # runs of v lines
 ])
 def test_fast_points_equal_the_line_parser(tmp_path, body):
     p = tmp_path / "s.obj"
@@ -215,6 +222,15 @@ def test_bad_vertex_in_a_shape_is_located(tmp_path, line, col, fragment):
     with pytest.raises(FormatError, match=fragment) as err:
         read_obj_points(p)
     assert str(err.value).startswith(f"{p}:2:{col}:" if col else f"{p}:2:")
+
+
+def test_lines_of_uneven_length_are_not_read_as_rows_of_three(tmp_path):
+    # 16 numbers on 4 lines, four tokens a line on average: still a located error
+    p = tmp_path / "s.obj"
+    p.write_text("v 0 0 0\nv 1 2 3 4\nv 5 6\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(FormatError, match="expected 3 to 7 numbers") as err:
+        read_obj_points(p)
+    assert str(err.value).startswith(f"{p}:3:")
 
 
 def test_face_index_beyond_64_bits_is_located():
