@@ -1,5 +1,6 @@
-"""OBJ reading benchmark: facer's numpy vertex parser against a plain Python line loop and
-against ``numpy.loadtxt``, then a whole published-size blendshape set, first and cached load.
+"""OBJ reading benchmark: facer's vertex reader (the ``v`` block split into tokens once, the
+numbers converted by numpy as ``float`` does) against a plain Python line loop and against
+``numpy.loadtxt``, then a whole published-size blendshape set, first and cached load.
 
 A synthetic set is written to a temporary folder (never the checkout): one neutral
 ``generic_neutral_mesh.obj`` and ``--shapes`` more OBJs (default 157: 53 expressions and 104
@@ -121,7 +122,7 @@ def main() -> None:
         ref = [python_loop(p) for p in sample]
         rates, cpu_rates = {}, {}
         readers = (("python line loop", python_loop), ("numpy.loadtxt", numpy_loadtxt),
-                   ("facer (numpy C reader)", facer_numpy))
+                   ("facer (split + float)", facer_numpy))
         best = {name: float("inf") for name, _ in readers}
         best_cpu = dict(best)
         for _ in range(3):                        # interleaved, best of 3: a shared machine
@@ -136,7 +137,7 @@ def main() -> None:
             cpu_rates[name] = size / best_cpu[name] / 1e6
             print(f"  {name:26s} {rates[name]:8.1f} MB/s of OBJ text (wall), "
                   f"{cpu_rates[name]:8.1f} MB/s (CPU time)")
-        f = "facer (numpy C reader)"
+        f = "facer (split + float)"
         print(f"  facer / python loop  {rates[f] / rates['python line loop']:.1f}x;  facer / "
               f"loadtxt {rates[f] / rates['numpy.loadtxt']:.1f}x  (wall clock)")
         cache = tmp / "cache"

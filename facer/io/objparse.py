@@ -1,19 +1,21 @@
-"""Fast reading of OBJ vertex lines: only the ``v`` (and ``vn``) lines are parsed, by numpy's
-C text reader, over the file's bytes.
+"""Fast reading of OBJ vertex lines: only the ``v`` (and ``vn``) lines are parsed, over the
+file's bytes, without a Python loop over lines.
 
 :func:`read_obj_points` reads what a blendshape set needs of a shape file (its ``v`` lines, its
-``vn`` lines when there is one per vertex, and its face text for a topology check) without a
-Python loop over lines:
+``vn`` lines when there is one per vertex, and its face text for a topology check):
 
 * the bytes are read once; CR and CR LF line ends become LF;
-* the ``v`` lines are found with byte searches: usually they are one block at the top of the
-  file (one slice, no copy of lines), else they are gathered by one regular-expression pass;
-* the block goes to ``numpy.loadtxt`` (columns 1-3, ``#`` comments), which converts numbers
-  in C as ``float()`` does and refuses a non-number or a short line;
+* one numpy pass finds the line starts; each line's first bytes say whether it is a ``v``,
+  ``vn`` or ``f`` line; the ``v`` lines are usually one block at the top of the file (one
+  slice, no copy of lines), else the runs of them are joined;
+* the block is split into tokens once (``bytes.split``); when every line holds exactly the
+  keyword and three tokens, the numbers are converted by numpy from the bytes tokens, with
+  the values of ``float()`` (NumPy raises on a token that is not a number); other blocks go
+  to ``numpy.loadtxt`` (columns 1-3, ``#`` comments: ``w`` and vertex colours);
 * the faces are not parsed: their bytes are compared with the neutral's.
 
-Whatever the fast path does not take as plain — a non-number, ``nan``/``inf``, a short line, an
-indented ``v`` line, a line continuation — is read again by the exact line parser of
+Whatever the fast path does not take as plain -- a non-number, ``nan``/``inf``, a short line,
+an indented ``v`` line, a line continuation -- is read again by the exact line parser of
 :mod:`facer.io.obj`, which reports the bad number at its ``file:line:col``.
 """
 
