@@ -237,3 +237,19 @@ def test_face_index_beyond_64_bits_is_located():
     with pytest.raises(FormatError, match=r"x.obj:4:7: vertex index out of range .* got "
                                           r"18446744073709551616"):
         parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 18446744073709551616\n", "x.obj")
+
+
+def test_cached_entry_without_its_packing_is_packed_again(tmp_path, monkeypatch):
+    from facer.io.facecache import read_arrays, write_arrays
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("FACER_CACHE_DIR", str(cache))
+    folder = ict_like(tmp_path / "ict")
+    first = load_obj_set(folder)
+    (entry,) = cache.glob("objset-*.arrays")
+    arrays = read_arrays(entry)
+    assert {"packed_P_data", "packed_N_indptr", "packed_C_indices"} <= set(arrays)
+    write_arrays(entry, {k: v for k, v in arrays.items() if k != "packed_N_data"})
+    again = load_obj_set(folder)
+    np.testing.assert_array_equal(again.evaluate({"jawOpen": 1.0}).normals,
+                                  first.evaluate({"jawOpen": 1.0}).normals)
