@@ -68,8 +68,9 @@ def bare_render_ms(sweep, items, repeats: int = 1,
     from facer.facs import parse_code
     from facer.render.scene import parse_camera
 
-    face, _ = worker._face(sweep, "builtin")
-    scene, _ = worker._scene(sweep, "builtin", face, sweep.size)
+    kept, _ = worker._kept(sweep, "builtin")
+    face = kept.face
+    scene, _ = worker._scene(sweep, kept, sweep.size)
     bare, full, labels_only = [], [], []
     for it in items:
         for _ in range(repeats):
