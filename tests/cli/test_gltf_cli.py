@@ -15,25 +15,6 @@ from test_gltf_consumers import skinned_doc  # noqa: E402
 
 from facer.cli import main  # noqa: E402
 
-CLIP = """\
-name = "nod"
-fps = 10
-[[channel]]
-target = "head.rx"
-keys = [[0.0, 0.0], [0.5, 0.3], [0.9, 0.0]]
-[[channel]]
-target = "smile"
-keys = [[0.0, 0.0], [0.9, 1.0]]
-"""
-
-
-@pytest.fixture
-def clip(tmp_path):
-    path = tmp_path / "nod.toml"
-    path.write_text(CLIP)
-    return path
-
-
 def test_export_writes_a_valid_file_that_plays_back(rig_face, clip, tmp_path, capsys):
     out = tmp_path / "rig.glb"
     assert main(["export", str(clip), "-o", str(out), "-q"]) == 0

@@ -6,25 +6,6 @@ import pytest
 
 from facer.cli import main
 
-CLIP = """\
-name = "nod"
-fps = 10
-[[channel]]
-target = "head.rx"
-keys = [[0.0, 0.0], [0.5, 0.3], [0.9, 0.0]]
-[[channel]]
-target = "smile"
-keys = [[0.0, 0.0], [0.9, 1.0]]
-"""
-
-
-@pytest.fixture
-def clip(tmp_path):
-    path = tmp_path / "nod.toml"
-    path.write_text(CLIP)
-    return path
-
-
 def count_frames(path):
     import imageio
 
@@ -64,7 +45,7 @@ def test_failed_play_leaves_the_previous_video(tmp_path, rig_face, clip, capsys)
                  "-q"]) == 0
     before = out.read_bytes()
     bad = tmp_path / "bad.toml"
-    bad.write_text(CLIP.replace('"smile"', '"smiel"'))
+    bad.write_text(clip.read_text().replace('"smile"', '"smiel"'))
     assert main(["play", str(bad), "-o", str(out), "--size", "48x32", "-q"]) == 2
     assert "smiel" in capsys.readouterr().err
     assert out.read_bytes() == before

@@ -12,6 +12,8 @@ from facer.face import geometry as geo
 from facer.face import mouth
 from facer.face.build import build_face, geometry_of
 
+from face_helpers import tooth_clearances
+
 
 ROOT = Path(__file__).resolve().parents[2]
 LANDMARKS = [
@@ -145,14 +147,8 @@ def test_the_mouths_lining_stays_out_of_the_teeth(face):
     g = geometry_of(face)
     lining = next(index for decal, index in g.decals if decal.part == "mouth")
     p = g.points[lining]
-    for upper in (True, False):
-        for (x, y, z), (w, h, t), turn, _ in mouth.tooth_row(g.mouth, upper):
-            for sx in (1.0, -1.0):
-                c, s = np.cos(sx * turn), np.sin(sx * turn)
-                rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-                q = (p - np.array([sx * x, y, z])) @ rot
-                inside = (np.abs(q / (0.5 * np.array([w, h, t]))) ** 3.2).sum(axis=1)
-                assert inside.min() > 1.0, f"lining inside the tooth at x={sx * x:.2f}"
+    for x, clearance in tooth_clearances(g.mouth, p):
+        assert clearance > 1.0, f"lining inside the tooth at x={x:.2f}"
 
 
 def test_the_gums_go_with_their_teeth(face, rest, au_frame):

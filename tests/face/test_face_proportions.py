@@ -15,6 +15,8 @@ from facer.face import anthropometry
 from facer.face.build import eye_slit_vertices, part_vertices
 from facer.face.sculpt import EYE_CENTRES
 
+from face_helpers import tooth_clearances
+
 E = float(np.linalg.norm(EYE_CENTRES[0] - EYE_CENTRES[1]))
 
 #: Landmarks are skin vertices: at the shared 4 000-vertex face the grid (about 3 mm apart)
@@ -215,18 +217,11 @@ def test_the_design_map_is_smooth_monotone_and_inverted_exactly():
 def test_corners_pulled_back_stay_out_of_the_teeth(face, au_frame, code):
     """A smile or a stretch pulls the lips back along the dental arch, never into a tooth
     (superellipsoid |q / r|^3.2 summed < 1 inside)."""
-    from facer.face import mouth
     from facer.face.build import geometry_of
 
     g = geometry_of(face)
     p_all = au_frame(code).points[0].astype(np.float64)
     lining = next(index for decal, index in g.decals if decal.part == "mouth")
     p = p_all[np.concatenate([face.mesh.part_vertices("skin"), lining])]
-    for upper in (True, False):
-        for (x, y, z), (w, h, t), turn, _ in mouth.tooth_row(g.mouth, upper):
-            for sx in (1.0, -1.0):
-                c, s = np.cos(sx * turn), np.sin(sx * turn)
-                rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-                q = (p - np.array([sx * x, y, z])) @ rot
-                inside = (np.abs(q / (0.5 * np.array([w, h, t]))) ** 3.2).sum(axis=1)
-                assert inside.min() > 1.0, f"{code}: skin inside the tooth at x={sx * x:.2f}"
+    for x, clearance in tooth_clearances(g.mouth, p):
+        assert clearance > 1.0, f"{code}: skin inside the tooth at x={x:.2f}"
