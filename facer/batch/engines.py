@@ -105,6 +105,20 @@ def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, ga
         raise
 
 
+@contextlib.contextmanager
+def _without_malloc_trim():
+    """Dask's nannies start workers with ``MALLOC_TRIM_THRESHOLD_`` set (its
+    ``distributed.nanny.pre-spawn-environ``), which turns off glibc's adaptive mmap threshold:
+    every large temporary of a frame is then mapped and zeroed afresh, and an item rendered
+    1.3-1.6x slower than in a pool worker here. The LocalCluster's workers start without it."""
+    import dask
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        yield
+
+
 def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
              scheduler: str | None, gather: bool, on_result: Callable) -> None:
     try:
@@ -125,7 +139,7 @@ def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
                 raise FacerError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
                                  f"({err})") from None
         else:
-            with worker_environment(workers):
+            with worker_environment(workers), _without_malloc_trim():
                 cluster = stack.enter_context(LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                     dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0))

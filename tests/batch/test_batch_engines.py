@@ -182,3 +182,21 @@ def test_dry_run_counts_and_estimates_without_writing(tiny_sweep, reference, tmp
     assert est.seconds >= 2 * est.seconds_per_item > 0
     done = dry_run(tiny_sweep, reference, workers=2)
     assert (done.done, done.to_render, done.bytes) == (4, 0, 0)
+
+
+def test_local_cluster_workers_start_without_dasks_malloc_trim_threshold():
+    """Dask's nannies set MALLOC_TRIM_THRESHOLD_ for the workers they start, which makes every
+    frame's large temporaries fresh mmaps (items 1.3-1.6x slower): the LocalCluster facer
+    starts leaves it out, and the user's configuration is back afterwards."""
+    import dask
+    import dask.distributed  # noqa: F401  (loads the distributed.* configuration)
+
+    from facer.batch.engines import _without_malloc_trim
+
+    before = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+    assert "MALLOC_TRIM_THRESHOLD_" in before  # dask's default, which this guards against
+    with _without_malloc_trim():
+        inside = dask.config.get("distributed.nanny.pre-spawn-environ")
+        assert "MALLOC_TRIM_THRESHOLD_" not in inside
+        assert {k: v for k, v in before.items() if k != "MALLOC_TRIM_THRESHOLD_"} == inside
+    assert dask.config.get("distributed.nanny.pre-spawn-environ") == before
