@@ -136,6 +136,21 @@ def _split_lines(text: str) -> list[str]:
     return re.split(r"\r*\n|\r", text)
 
 
+def _logical_lines(text: str):
+    """``(line number, text)`` of each logical line: a line ending in a backslash continues on
+    the next (joined with a space), numbered by its first physical line."""
+    lines = _split_lines(text)
+    i = 0
+    while i < len(lines):
+        raw = lines[i]
+        lineno = i + 1
+        i += 1
+        while raw.endswith("\\") and i < len(lines):
+            raw = raw[:-1] + " " + lines[i]
+            i += 1
+        yield lineno, raw
+
+
 def _floats(parts: list[str], lo: int, hi: int, path, line: int, what: str, raw: str):
     vals = parts[1:]
     if not lo <= len(vals) <= hi:
@@ -232,15 +247,7 @@ def parse_obj(text: str, path: PathArg | None = None, _fast: bool = True) -> Obj
     part = -1
     unknown: dict[str, int] = {}
     mtllibs: list[str] = []
-    lines = _split_lines(text)
-    i = 0
-    while i < len(lines):
-        raw = lines[i]
-        lineno = i + 1
-        i += 1
-        while raw.endswith("\\") and i < len(lines):
-            raw = raw[:-1] + " " + lines[i]
-            i += 1
+    for lineno, raw in _logical_lines(text):
         if fast is not None and raw[:1] == "v":          # read by numpy: only counted
             kind = {" ": 0, "\t": 0, "t": 1, "n": 2}.get(raw[1:2])
             if kind is not None and (kind == 0 or raw[2:3] in (" ", "\t")):
@@ -449,15 +456,7 @@ def _vertex_lines_exactly(path: PathArg) -> tuple[np.ndarray, np.ndarray | None]
     line (continuations joined, comments dropped); a bad line raises its located error."""
     v: list[list[float]] = []
     vn: list[list[float]] = []
-    lines = _split_lines(read_text(path, "OBJ file"))
-    i = 0
-    while i < len(lines):
-        raw = lines[i]
-        lineno = i + 1
-        i += 1
-        while raw.endswith("\\") and i < len(lines):
-            raw = raw[:-1] + " " + lines[i]
-            i += 1
+    for lineno, raw in _logical_lines(read_text(path, "OBJ file")):
         parts = raw.split("#", 1)[0].split()
         if not parts:
             continue
