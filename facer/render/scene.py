@@ -492,7 +492,7 @@ class Scene:
 
     def _install_wrinkle_shader(self, actor, mapper, mat, crease_map: np.ndarray) -> None:
         from vtkmodules.util.numpy_support import numpy_to_vtk
-        from vtkmodules.vtkCommonDataModel import vtkDataObject, vtkImageData
+        from vtkmodules.vtkCommonDataModel import vtkImageData
         from vtkmodules.vtkRenderingCore import vtkTexture
 
         S1, S0 = crease_map.shape
@@ -512,14 +512,7 @@ class Scene:
         # as the rest of the frame; trilinear mipmapping is enough for creases on a face
         tex.SetMaximumAnisotropicFiltering(1.0)
         actor.GetProperty().SetTexture("creaseMap", tex)
-        mapper.MapDataArrayToVertexAttribute("wrinkleAttr", "wrinkle",
-                                             vtkDataObject.FIELD_ASSOCIATION_POINTS, -1)
-        sp = actor.GetShaderProperty()
-        sp.AddVertexShaderReplacement(
-            "//VTK::TCoord::Dec", True,
-            "//VTK::TCoord::Dec\nin float wrinkleAttr;\nout float wrinkleVSOut;", False)
-        sp.AddVertexShaderReplacement(
-            "//VTK::TCoord::Impl", True, "//VTK::TCoord::Impl\nwrinkleVSOut = wrinkleAttr;", False)
+        sp = _pass_vertex_attribute(mapper, actor, "wrinkle", "float")
         sp.AddFragmentShaderReplacement(
             "//VTK::TCoord::Dec", True,
             "//VTK::TCoord::Dec\nin float wrinkleVSOut;", False)  # uniforms: declared by VTK
@@ -1047,20 +1040,28 @@ _STRAND_IMPL = """
 """
 
 
-def _install_strands(actor, mapper, mat) -> None:
-    """Hair strands on a part (material ``strands`` > 0): the colour and sheen vary along
-    thin streaks running down from the part's top, from its bind-pose positions (a static
-    vertex attribute), so they stay on the hair as it moves."""
+def _pass_vertex_attribute(mapper, actor, array: str, glsl_type: str):
+    """Hand the point-data array ``array`` to the fragment shader as ``<array>VSOut`` (a vertex
+    attribute ``<array>Attr`` passed through the vertex shader); returns the actor's shader
+    property for the fragment-side replacements."""
     from vtkmodules.vtkCommonDataModel import vtkDataObject
 
-    mapper.MapDataArrayToVertexAttribute("hairPosAttr", "hairPos",
+    mapper.MapDataArrayToVertexAttribute(f"{array}Attr", array,
                                          vtkDataObject.FIELD_ASSOCIATION_POINTS, -1)
     sp = actor.GetShaderProperty()
     sp.AddVertexShaderReplacement(
         "//VTK::TCoord::Dec", True,
-        "//VTK::TCoord::Dec\nin vec3 hairPosAttr;\nout vec3 hairPosVSOut;", False)
+        f"//VTK::TCoord::Dec\nin {glsl_type} {array}Attr;\nout {glsl_type} {array}VSOut;", False)
     sp.AddVertexShaderReplacement(
-        "//VTK::TCoord::Impl", True, "//VTK::TCoord::Impl\nhairPosVSOut = hairPosAttr;", False)
+        "//VTK::TCoord::Impl", True, f"//VTK::TCoord::Impl\n{array}VSOut = {array}Attr;", False)
+    return sp
+
+
+def _install_strands(actor, mapper, mat) -> None:
+    """Hair strands on a part (material ``strands`` > 0): the colour and sheen vary along
+    thin streaks running down from the part's top, from its bind-pose positions (a static
+    vertex attribute), so they stay on the hair as it moves."""
+    sp = _pass_vertex_attribute(mapper, actor, "hairPos", "vec3")
     sp.AddFragmentShaderReplacement("//VTK::TCoord::Dec", True,
                                     "//VTK::TCoord::Dec\n" + _STRAND_FUNCTIONS, False)
     sp.AddFragmentShaderReplacement("//VTK::Normal::Impl", True,
