@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -85,10 +83,16 @@ def test_streaming_does_not_evaluate_the_whole_clip(rig):
     long = clip(range_=(0.0, 36000.0), fps=30.0)           # ten hours, 1 080 001 frames
     p = Player(rig, long, pose_block=64)
     assert len(p) == 1_080_001
-    start = time.perf_counter()
-    chunks = p.chunks(8)
-    first = [next(chunks) for _ in range(3)]
-    assert time.perf_counter() - start < 5.0
+    posed, built = [], []            # frames whose DOFs were evaluated, frames built
+    evaluate_pose, evaluate_frame = p.bound.evaluate, p.character.evaluate
+    p.bound.evaluate = lambda t: posed.append(len(t)) or evaluate_pose(t)
+    p.character.evaluate = lambda pose: built.append(len(pose.values)) or evaluate_frame(pose)
+    try:
+        chunks = p.chunks(8)
+        first = [next(chunks) for _ in range(3)]
+    finally:
+        del p.character.evaluate      # the module's rig is shared by the other tests
+    assert posed == [64] and built == [8, 8, 8]
     np.testing.assert_array_equal(np.concatenate([t for t, _ in first]), np.arange(24) / 30.0)
 
 

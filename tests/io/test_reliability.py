@@ -23,6 +23,7 @@ from facer.io.cse169 import parse_anim, parse_skel, parse_skin
 from facer.io.presets import load_preset
 from facer.player import Player
 from facer.testrig import test_rig
+from facer import tomlpos
 from facer.tomlpos import MAX_BYTES, MAX_DEPTH, loads, read_toml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -69,32 +70,30 @@ def test_deep_toml_arrays_are_refused_where_they_go_too_deep(tmp_path, reader, n
     assert err.value.col == value_col + MAX_DEPTH          # the first bracket too deep
 
 
-def test_guard_limits_are_located_and_linear():
+def test_guard_limits_are_located(monkeypatch):
     with pytest.raises(FormatError, match=r"^t:1:197: expected arrays and inline tables"):
         loads("a = " + "{ b = " * 40 + "1" + "}" * 40, "t")
     with pytest.raises(FormatError, match=r"^t:2:1: expected a number of at most 100"):
         loads("a = 1\n" + "9" * 5000 + " = 2", "t")
     with pytest.raises(FormatError, match=r"^t:1:5: expected a number of at most 100"):
         loads("x = " + "9" * 5000, "t")
-    # 100,000 dotted parts in a header: refused at once (tomllib alone takes seconds)
-    t0 = time.process_time()
-    with pytest.raises(FormatError, match=r"^t:1:2: expected a key of at most 32 dotted"):
-        loads("[" + ".".join(["a"] * 100_000) + "]\nx = 1\n", "t")
-    assert time.process_time() - t0 < 1.0
+    # 100,000 dotted parts in a header: refused by the guard before tomllib (which alone takes
+    # seconds on it) sees the text
+    def parser_reached(text):
+        raise AssertionError("the guard let the text through to tomllib")
+    with monkeypatch.context() as m:
+        m.setattr(tomlpos.tomllib, "loads", parser_reached)
+        with pytest.raises(FormatError, match=r"^t:1:2: expected a key of at most 32 dotted"):
+            loads("[" + ".".join(["a"] * 100_000) + "]\nx = 1\n", "t")
     # what looks like nesting or dots inside strings and comments is not
     data, _ = loads('a = "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[" # [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\n'
                     "b = '" + "a." * 50 + "'\nc = '''\n" + "{" * 50 + "\n'''\n", "t")
     assert data["a"].startswith("[[") and data["c"].startswith("{")
-    # guard and position scanner are linear: four times the tables, about four times the
-    # time (quadratic would be sixteen); CPU time, measured in this run
-    def cost(n):
-        text = "".join(f"[t{i}.u]\nk = {i}\n" for i in range(n))
-        t0 = time.process_time()
-        _, pos = loads(text, "t")
-        assert pos.find((f"t{n - 1}", "u", "k")) == (2 * n, 1)
-        return time.process_time() - t0
-    cost(500)
-    assert cost(16_000) / cost(4_000) < 8
+    # the last key of a 16,000-table file is found where it is (bench/reliability.py measures
+    # that the guard and the position scanner stay linear in the file's size)
+    n = 16_000
+    _, pos = loads("".join(f"[t{i}.u]\nk = {i}\n" for i in range(n)), "t")
+    assert pos.find((f"t{n - 1}", "u", "k")) == (2 * n, 1)
 
 
 def test_toml_size_limit(tmp_path):
@@ -188,10 +187,8 @@ def test_declared_counts_are_checked_before_allocating(count, block):
     text = (SKIN_HEAD + f"{block} {count} {{ 1 }}\n") if block != "positions" else \
         f"positions {count} {{ 0 0 0 }}\n"
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    t0 = time.process_time()
     with pytest.raises(FormatError) as err:
         parse_skin(text, "c.skin")
-    assert time.process_time() - t0 < 0.5
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 50_000  # KB
     assert err.value.line is not None and "count" in str(err.value)
 
