@@ -1,5 +1,6 @@
 """CSE169 ``.anim`` keys: ``range``, ``numchannels`` and ``channel`` blocks of keys with tangent
-rules and extrapolation, as written (:class:`AnimData`); ``facer.io.anim`` makes channels of them."""
+rules and extrapolation, as written (:class:`AnimData`); ``facer.io.anim`` makes channels of
+them."""
 
 from __future__ import annotations
 
