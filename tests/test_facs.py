@@ -19,13 +19,12 @@ from facer.facs import (
     AUMap,
     CodeError,
     LetterTable,
-    TomlPositions,
     au_key,
     format_code,
     parse_code,
     split_key,
-    toml_error,
 )
+from facer.tomlpos import TomlPositions, toml_error
 
 # ------------------------------------------------------------------------------------------
 # catalogue
