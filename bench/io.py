@@ -10,7 +10,7 @@ defaults: 387 MB in all). Everything is measured in this one run; nothing is pas
 
 * MB/s of OBJ text (whole files) for the three vertex readers on the same files, by wall
   clock and by CPU time (on a busy machine the wall clock includes waiting), and ratios;
-* the set through ``facer.io.obj.load_obj_set`` in a child process (its own peak memory, from
+* the set through ``facer.io.objload.load_obj_set`` in a child process (its own peak memory, from
   ``getrusage``): first load with an empty cache, then the second (cached) load.
 
     .venv/bin/python bench/io.py [--shapes 157] [--vertices 25400] [--keep]
@@ -83,7 +83,7 @@ CHILD = """
 import json, resource, sys, time
 t0 = time.perf_counter()
 import facer.character, facer.facs, facer.io.objload, facer.morph, facer.rig
-from facer.io.obj import load_obj_set
+from facer.io.objload import load_obj_set
 t1, c1 = time.perf_counter(), time.process_time()
 face = load_obj_set(sys.argv[1])
 dt, dc = time.perf_counter() - t1, time.process_time() - c1

@@ -10,7 +10,7 @@ What ``path`` may be (the rule ``--face FILE`` follows on ``render``, ``play`` a
                             the ``.morph`` files named ``head_<target>.morph`` (else every
                             ``.morph`` in the folder) whose vertices fit
                             (:func:`facer.io.cse169.load_character`)
-``shapes/`` (a folder)      an OBJ blendshape set (:func:`facer.io.obj.load_obj_set`); a
+``shapes/`` (a folder)      an OBJ blendshape set (:func:`facer.io.objload.load_obj_set`); a
                             folder without OBJs that holds exactly one ``.glb``/``.gltf`` or
                             ``.skin`` loads that file
 ``shapes/neutral.obj``      an OBJ blendshape set with this file as the neutral and the other
@@ -85,7 +85,7 @@ def load_face(path: PathArg | None = None, au_map: PathArg | None = None,
     :mod:`facer.identity`) picks who the built-in face is.
 
     neutral : for an OBJ set folder, the neutral file (a name in the folder or a path),
-        when the set's naming rule (:func:`facer.io.obj.find_neutral`) does not find it.
+        when the set's naming rule (:func:`facer.io.objset.find_neutral`) does not find it.
     """
     return load_face_file(path, au_map, neutral, identity)[0]
 
@@ -98,7 +98,7 @@ def load_face_file(path: PathArg | None = None, au_map: PathArg | None = None,
     if identity is not None and path is not None:
         raise FormatError("--identity applies to the built-in face, not to a face file", path)
     if neutral is not None:
-        from facer.io.obj import load_obj_set
+        from facer.io.objload import load_obj_set
 
         if path is None or not Path(path).is_dir():
             raise FormatError(f"--neutral names the neutral of an OBJ set folder; expected "
@@ -122,7 +122,7 @@ def _load_other(kind: str, p: Path):
         from facer.io.cse169 import load_character
 
         return load_character(p)
-    from facer.io.obj import load_obj_set
+    from facer.io.objload import load_obj_set
 
     if kind == "obj-set":
         return load_obj_set(p)

@@ -2,15 +2,15 @@
 parsed-set cache.
 
 * Shapes: one morph DOF (0..1) per expression shape, named by
-  :func:`facer.io.obj.shape_names` (ARKit spellings normalised); identity shapes
-  (:data:`facer.io.obj.IDENTITY_RULE`) get DOFs of kind ``"identity"`` (range -3..3, 1 is the
+  :func:`facer.io.objset.shape_names` (ARKit spellings normalised); identity shapes
+  (:data:`facer.io.objset.IDENTITY_RULE`) get DOFs of kind ``"identity"`` (range -3..3, 1 is the
   shape as published) that the AU map never names, so no FACS code, preset or emotion moves
   them.
 * AU map: when expression shapes carry ARKit names, ``presets/au/arkit52.toml``
   (:func:`facer.io.arkit.arkit_au_entries`).
-* Parts and materials: ``usemtl`` names -> parts (:func:`facer.io.obj.canonical_part`); each
+* Parts and materials: ``usemtl`` names -> parts (:func:`facer.io.objset.canonical_part`); each
   part's opacity comes from its materials in the ``mtllib`` file (``d``, else ``1 - Tr``; the
-  lowest of a part's materials), else from :data:`facer.io.obj.TRANSPARENT_PARTS` for the
+  lowest of a part's materials), else from :data:`facer.io.objset.TRANSPARENT_PARTS` for the
   see-through layers known by name; ``Mesh.materials[part]["opacity"]`` carries it to the
   renderer.
 * Cache: the parsed set (positions, normals, triangles, UVs, parts, materials, sparse
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from facer.errors import FormatError, ShapeError
-from facer.io.obj import (
+from facer.io.objset import (
     TRANSPARENT_PARTS,
     canonical_part,
     read_obj_set,
@@ -172,7 +172,7 @@ def load_obj_set(source: PathArg | Iterable[PathArg], neutral: PathArg | None = 
                  tol: float = 1e-6, name: str | None = None, cache: bool = True):
     """A :class:`~facer.character.Character` from an OBJ blendshape set (a folder of OBJs or a
     list of OBJ files; ``neutral`` names the neutral file outright, see
-    :func:`facer.io.obj.read_obj_set`). Rules in the module docstring; the character is named
+    :func:`facer.io.objset.read_obj_set`). Rules in the module docstring; the character is named
     after the folder. ``cache=False`` reads the files even when a cached parse exists.
     """
     from facer.character import Character

@@ -104,7 +104,7 @@ def test_arkit_obj_face_plays_every_shipped_preset_and_the_plane(tmp_path):
     import numpy as np
 
     from facer.emotion import EmotionPlane, load_presets, preset_values
-    from facer.io.obj import load_obj_set
+    from facer.io.objload import load_obj_set
 
     n = 60
     grid = np.array([(i % 10, i // 10, 0.0) for i in range(n)])

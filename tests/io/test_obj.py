@@ -10,8 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from facer.errors import FormatError
-from facer.io.obj import (ObjWarning, canonical_part, find_neutral, load_obj_set, parse_obj,
-                          read_obj_set, shape_names, vertex_normals)
+from facer.io.obj import ObjWarning, parse_obj, vertex_normals
+from facer.io.objload import load_obj_set
+from facer.io.objset import canonical_part, find_neutral, read_obj_set, shape_names
 
 # A quad (two triangles after the fan) and a triangle on a separate material.
 GRID = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)

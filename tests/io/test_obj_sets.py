@@ -12,7 +12,9 @@ from hypothesis import strategies as st
 
 from facer.errors import FormatError
 from facer.io.faces import describe_face, load_face
-from facer.io.obj import find_neutral, load_obj_set, parse_obj, read_obj_points, read_obj_set
+from facer.io.obj import parse_obj, read_obj_points
+from facer.io.objload import load_obj_set
+from facer.io.objset import find_neutral, read_obj_set
 
 # two quads and four triangles on six materials, as an eye rig ships them
 PTS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0],

@@ -114,7 +114,7 @@ def load_character(skin: PathArg, skel: PathArg | None = None,
     morphs : ``.morph`` files (target names from their stems) or ``{name: path}``; default
         :func:`find_morphs`, keeping those whose vertex indices fit the skin (the others,
         morphs of another model in the folder, are named in one warning). Names in ARKit spellings become ARKit names
-        (:func:`facer.io.obj.shape_names`) and give the face an AU map.
+        (:func:`facer.io.objset.shape_names`) and give the face an AU map.
     tol : morph deltas at or below it are dropped (0 keeps every vertex a file lists).
 
     Joints with empty or repeated names are renamed by :func:`joint_dof_names` (with a
@@ -123,7 +123,8 @@ def load_character(skin: PathArg, skel: PathArg | None = None,
     """
     from facer.character import Character, Mesh
     from facer.io.arkit import arkit_au_entries
-    from facer.io.obj import shape_names, vertex_normals
+    from facer.io.obj import vertex_normals
+    from facer.io.objset import shape_names
     from facer.morph import MorphSet
     from facer.skeleton import Joint, Skeleton
     from facer.skinning import Skin

@@ -170,7 +170,8 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
     ``tol``: target deltas whose components are all at or below it (centimetres) are left out
     of the sparse targets (0 keeps every non-zero delta).
     """
-    from facer.io.obj import canonical_part, vertex_normals
+    from facer.io.obj import vertex_normals
+    from facer.io.objset import canonical_part
     from facer.morph import MorphTarget
     from facer.skinning import Skin
 
