@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 from facer.morph import MorphSet, MorphTarget
-from facer.morph import _threads as threads
+from facer.morphpack import threads
 
 
 def measure(fns: dict, repeats: int) -> tuple[dict, dict]:

@@ -268,14 +268,14 @@ def test_blocks_tile_the_vertices_and_hold_the_packed_values():
 
 
 def test_blocked_sub_products_stay_small():
-    from facer.morph import _SERIAL_MNK, _TILE_FRAMES
+    from facer.morphpack import SERIAL_MNK, TILE_FRAMES
     ms, _ = mixed_set()
     for attr in (ms._P, ms._N, ms._C):
         for b in attr.blocks():
             if b.d is not None:
                 k, m = b.d.shape
-                assert m % b.nc == 0 and _TILE_FRAMES % b.tc == 0
-                assert b.tc * (m // b.nc) * k <= _SERIAL_MNK or b.nc == m
+                assert m % b.nc == 0 and TILE_FRAMES % b.tc == 0
+                assert b.tc * (m // b.nc) * k <= SERIAL_MNK or b.nc == m
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
@@ -311,13 +311,13 @@ def test_unknown_kernel_is_refused():
 
 @pytest.mark.parametrize("threads", [1, 3])
 def test_blocked_kernel_splits_over_threads_with_one_result(monkeypatch, threads):
-    import facer.morph as morph
+    import facer.morphpack as morphpack
     ms, _ = mixed_set()
     a = ms.activations(np.random.default_rng(8).random((33, len(ms.names))))
     ref = ms._blend(a, "csr")
-    monkeypatch.setattr(morph, "_threads", lambda: 2)
+    monkeypatch.setattr(morphpack, "threads", lambda: 2)
     two = ms._blend(a, "blocked")
-    monkeypatch.setattr(morph, "_threads", lambda: threads)
+    monkeypatch.setattr(morphpack, "threads", lambda: threads)
     pieces = ms._N.blocked_tasks(np.ones((1, ms.n_shapes + 1), np.float32),
                                  np.empty((1, ms.n_vertices, 3), np.float32), "normalise", threads)
     assert len(pieces) == threads
@@ -337,8 +337,8 @@ def _blend_in_child(ms, a, queue):
 def test_blocked_kernel_works_in_a_forked_child(monkeypatch):
     import multiprocessing
 
-    import facer.morph as morph
-    monkeypatch.setattr(morph, "_threads", lambda: 2)
+    import facer.morphpack as morphpack
+    monkeypatch.setattr(morphpack, "threads", lambda: 2)
     ms, _ = mixed_set()
     a = ms.activations(np.random.default_rng(9).random((20, len(ms.names))))
     ref = ms._blend(a, "blocked").points                # the parent's pool exists now
