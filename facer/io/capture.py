@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -111,11 +111,26 @@ class CaptureWarning(UserWarning):
 
 @dataclass
 class _Table:
+    """The columns of a capture CSV that a reader uses.
+
+    Only the kept columns' fields are held per row (an OpenFace file has over 700 columns, a
+    reader uses about 30); the file's lines stay, so an error's column is found in the line
+    as written.
+    """
+
     path: str
-    names: list[str]          # header names, stripped
-    cols: list[int]           # 1-based column of each header name in the header line
-    rows: list[list[str]]     # data rows (fields, unstripped)
+    names: list[str]          # kept header names, stripped
+    cols: list[int]           # 1-based column of each kept name in the header line
+    rows: list[list[str | None]]  # per data row, its kept fields (None: the row is too short)
     lines: list[int]          # 1-based file line of each row
+    fields: list[int]         # 0-based field of each kept name in the file's rows
+    source: list[str]         # the file's lines, as read
+    header: list[str]         # every header name, stripped
+
+    @property
+    def width(self) -> int:
+        """Fields of the header."""
+        return len(self.header)
 
     def column(self, name: str) -> int | None:
         try:
@@ -123,14 +138,25 @@ class _Table:
         except ValueError:
             return None
 
+    def subset(self, rows: Sequence[int] | np.ndarray) -> _Table:
+        """The table of rows ``rows`` (indices into :attr:`rows`), in that order."""
+        return _Table(self.path, self.names, self.cols, [self.rows[r] for r in rows],
+                      [self.lines[r] for r in rows], self.fields, self.source, self.header)
+
+    def field(self, r: int, index: int) -> str:
+        """Field ``index`` of row ``r``; a row too short for it raises a located error."""
+        text = self.rows[r][index]
+        if text is None:
+            got = self.source[self.lines[r] - 1].count(",") + 1
+            raise FormatError(f"expected {self.width} fields, got {got}", self.path,
+                              self.lines[r])
+        return text
+
     def numbers(self, index: int, what: str, allow_empty: bool = False) -> np.ndarray:
         """(rows,) float64 of column ``index``; empty fields are NaN if allowed."""
         out = np.empty(len(self.rows))
-        for r, row in enumerate(self.rows):
-            if index >= len(row):
-                raise FormatError(f"expected {len(self.names)} fields, got {len(row)}",
-                                  self.path, self.lines[r])
-            text = row[index].strip()
+        for r in range(len(self.rows)):
+            text = self.field(r, index).strip()
             if not text and allow_empty:
                 out[r] = math.nan
                 continue
@@ -139,45 +165,67 @@ class _Table:
                     else "finite "
                 raise FormatError(f"expected a {finite}number in column "
                                   f"{excerpt(self.names[index])} ({what}), got {excerpt(text)}",
-                                  self.path, self.lines[r], self._col(row, index))
+                                  self.path, self.lines[r], self.col(r, index))
             out[r] = float(text)
             if not abs(out[r]) <= MAX_MAGNITUDE:
                 raise FormatError(f"expected a finite number of magnitude at most "
                                   f"{MAX_MAGNITUDE:g} in column {excerpt(self.names[index])},"
                                   f" got {excerpt(text)}", self.path, self.lines[r],
-                                  self._col(row, index))
+                                  self.col(r, index))
         return out
 
-    @staticmethod
-    def _col(row: list[str], index: int) -> int:
-        """1-based column of the first non-blank character of field ``index``."""
-        field = row[index] if index < len(row) else ""
-        return 1 + sum(len(f) + 1 for f in row[:index]) + len(field) - len(field.lstrip())
+    def col(self, r: int, index: int) -> int:
+        """1-based column, in its line, of the first non-blank character of row ``r``'s
+        field ``index``."""
+        row = self.source[self.lines[r] - 1].split(",")
+        j = self.fields[index]
+        field = row[j] if j < len(row) else ""
+        return 1 + sum(len(f) + 1 for f in row[:j]) + len(field) - len(field.lstrip())
 
     def where(self, index: int) -> str:
         return f"{self.path}:1:{self.cols[index]}"
 
 
-def _read_table(path: PathArg) -> _Table:
+def _read_table(path: PathArg, keep: Callable[[str], bool] | None = None) -> _Table:
+    """The capture CSV at ``path``, keeping the columns whose stripped header name ``keep``
+    accepts (None: every column)."""
     path = Path(path)
-    text = read_text(path, "capture CSV", fallback=None)
-    lines = text.splitlines()
+    lines = read_text(path, "capture CSV", fallback=None).splitlines()
     if not lines or not lines[0].strip():
         raise FormatError("expected a header line of column names, got an empty line", path, 1)
     header = lines[0].split(",")
-    cols, c = [], 1
+    starts, c = [], 1
     for field in header:
-        cols.append(c + len(field) - len(field.lstrip()))
+        starts.append(c + len(field) - len(field.lstrip()))
         c += len(field) + 1
+    names = [h.strip() for h in header]
+    fields = [j for j, name in enumerate(names) if keep is None or keep(name)]
     rows, numbers = [], []
     for i, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        rows.append(line.split(","))
+        row = line.split(",")
+        if len(row) >= len(header):
+            rows.append([row[j] for j in fields])
+        else:
+            rows.append([row[j] if j < len(row) else None for j in fields])
         numbers.append(i)
     if not rows:
         raise FormatError("expected data rows after the header, got none", path, 1)
-    return _Table(str(path), [h.strip() for h in header], cols, rows, numbers)
+    return _Table(str(path), [names[j] for j in fields], [starts[j] for j in fields], rows,
+                  numbers, fields, lines, names)
+
+
+def _openface_column(name: str) -> bool:
+    """The OpenFace columns a reader uses (not the landmarks and shape parameters)."""
+    return (name in ("frame", "face_id", "timestamp", "confidence", "success")
+            or name.startswith(("pose_", "gaze_angle_")) or bool(_OPENFACE_AU.fullmatch(name)))
+
+
+def _pyfeat_column(name: str) -> bool:
+    """The Py-Feat columns a reader uses (not the landmarks, emotions and boxes)."""
+    return (name in ("frame", "approx_time", "FaceScore", "Pitch", "Yaw", "Roll")
+            or bool(_PYFEAT_AU.fullmatch(name)))
 
 
 def sniff(names: Sequence[str]) -> str | None:
@@ -262,8 +310,8 @@ def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge
         (:mod:`facer.io.headpose`); translation : ``pose_Tx/Ty/Tz`` to ``<root>.tx|ty|tz``
         (else ``pose_Tz`` to AU57/58); full_scale : {AU: radians at intensity 1}.
     """
-    table = _read_table(path)
-    fmt = sniff(table.names)
+    table = _read_table(path, _openface_column)
+    fmt = sniff(table.header)
     if fmt not in ("openface2", "openface1"):
         raise FormatError("expected an OpenFace CSV (columns 'success', 'timestamp' and "
                           "'AUxx_r'), got other columns", table.path, 1)
@@ -279,9 +327,7 @@ def read_openface(path: PathArg, face_id: int | None = None, gaps: str = "bridge
             raise FormatError(f"no rows for face_id {face_id}; the file has faces "
                               f"{sorted({int(i) for i in ids})}", table.path, 1)
         if not mine.all():
-            table = _Table(table.path, table.names, table.cols,
-                           [r for r, m in zip(table.rows, mine) if m],
-                           [n for n, m in zip(table.lines, mine) if m])
+            table = table.subset(np.flatnonzero(mine))
     times = table.numbers(table.column("timestamp"), "seconds")
     _check_times(table, times, "timestamps")
     good = table.numbers(table.column("success"), "0 or 1") != 0
@@ -361,7 +407,7 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge", *,
     """A Py-Feat CSV as a clip of AU channels (AU columns 0..1); with ``pose``, the
     ``Pitch, Yaw, Roll`` columns (degrees) as AU51-56 (:mod:`facer.io.headpose`). Py-Feat
     writes no gaze or head position, so ``gaze`` and ``translation`` have nothing to play."""
-    table = _read_table(path)
+    table = _read_table(path, _pyfeat_column)
     au_cols = [(i, f"AU{int(m.group(1))}") for i, n in enumerate(table.names)
                if (m := _PYFEAT_AU.fullmatch(n))]
     if not au_cols:
@@ -372,13 +418,14 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge", *,
     t_col, f_col = table.column("approx_time"), table.column("frame")
     if t_col is not None:
         times = np.empty(len(table.rows))
-        for r, row in enumerate(table.rows):
+        for r in range(len(table.rows)):
+            text = table.field(r, t_col)
             try:
-                times[r] = _clock_seconds(row[t_col])
-            except (ValueError, IndexError):
+                times[r] = _clock_seconds(text)
+            except ValueError:
                 raise FormatError(f"expected a time (seconds or MM:SS.ff) in 'approx_time', "
-                                  f"got {excerpt(row[t_col] if t_col < len(row) else '')}",
-                                  table.path, table.lines[r], table._col(row, t_col)) from None
+                                  f"got {excerpt(text)}", table.path, table.lines[r],
+                                  table.col(r, t_col)) from None
     elif f_col is not None:
         if not (math.isfinite(fps) and fps > 0):
             raise FormatError(f"fps: expected a positive number to time the 'frame' column, "
@@ -395,8 +442,7 @@ def read_pyfeat(path: PathArg, fps: float = 30.0, gaps: str = "bridge", *,
     order = np.lexsort((-score, times))
     first = np.concatenate([[True], np.diff(times[order]) != 0])
     rows = order[first]
-    table = _Table(table.path, table.names, table.cols, [table.rows[r] for r in rows],
-                   [table.lines[r] for r in rows])
+    table = table.subset(rows)
     times, good = times[rows], good[rows]
     channels = {key: (np.nan_to_num(values[key][rows]), i) for i, key in au_cols}
     channels.update(_head_channels(table, good, ("Pitch", "Yaw", "Roll"), math.pi / 180.0,
@@ -448,14 +494,14 @@ def read_livelink(path: PathArg, table: Mapping[str, Mapping[str, float]] | None
     from facer.io.arkit import arkit_name, load_arkit_table
 
     data = _read_table(path)
-    if sniff(data.names) != "livelink":
+    if sniff(data.header) != "livelink":
         raise FormatError("expected a Live Link Face CSV (first columns Timecode, "
                           "BlendShapeCount), got other columns", data.path, 1)
     if rotation_units not in ("radians", "degrees"):
         raise ValueError(f"rotation_units: expected 'radians' or 'degrees', got "
                          f"{excerpt(rotation_units)}")
     table = load_arkit_table() if table is None else table
-    times = timecode_seconds([r[0] for r in data.rows], timecode_fps,
+    times = timecode_seconds([data.field(r, 0) for r in range(len(data.rows))], timecode_fps,
                              (data.path, data.lines))
     _check_times(data, times, "timecodes")
     # AU = Σ gain · w / Σ gain over the curves present that list the AU
@@ -521,7 +567,7 @@ def load_capture(path: PathArg, character: Character | None = None, *,
     with a :class:`CaptureWarning`.
     """
     if format is None:
-        format = sniff(_read_table(path).names)
+        format = sniff(_read_table(path, keep=lambda name: False).header)
         if format is None:
             raise FormatError("not a capture CSV this reader knows (OpenFace 2.x/1.x, "
                               "Py-Feat, Live Link Face): no AUxx_r, AUxx or Timecode/"

@@ -4,11 +4,16 @@ files are (OpenFace 2.2 FeatureExtraction, Py-Feat Fex CSV), replayed on a chara
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from facer.errors import FormatError
 from facer.io.capture import load_capture, read_openface, read_pyfeat
 from facer.io.headpose import NOMINAL_FULL_SCALE, camera_rotation_to_face, full_scale_of
 from facer.testrig import test_rig
@@ -179,3 +184,48 @@ def test_pyfeat_pose_in_degrees(tmp_path, rig):
     pose = load_capture(path, rig).evaluate(np.array(times), rig)
     np.testing.assert_allclose(pose["head.ry"], np.radians([0, -20, 10, 0]), atol=1e-9)
     assert "AU51" not in read_pyfeat(path, pose=False).targets
+
+
+def test_a_long_openface_file_is_read_in_memory_near_its_size(tmp_path):
+    """OpenFace writes 714 columns and the reader uses 29: only those fields are kept per row,
+    so reading takes about twice the file's size (keeping every field took ten times)."""
+    rng = np.random.default_rng(0)
+    cols = openface_header()
+    values = rng.uniform(-100.0, 600.0, (1500, len(cols)))
+    values[:, :5] = np.c_[np.arange(1, 1501), np.zeros(1500), np.arange(1500) / 30.0,
+                          np.full(1500, 0.98), np.ones(1500)]
+    path = tmp_path / "long.csv"
+    path.write_text(", ".join(cols) + "\n"
+                    + "\n".join(", ".join(f"{v:.3f}" for v in row) for row in values) + "\n")
+    code = textwrap.dedent(f"""
+        import resource, warnings
+        from facer.io.capture import read_openface
+        warnings.simplefilter("ignore")
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        clip = read_openface({str(path)!r})
+        after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        print(len(clip.channels), (after - before) * 1024)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+    assert out.returncode == 0, out.stderr[-800:]
+    channels, grown = map(int, out.stdout.split())
+    assert channels >= 17
+    assert grown < 4 * path.stat().st_size, (grown, path.stat().st_size)
+
+
+def test_errors_in_a_full_openface_row_point_at_the_field_as_written(tmp_path):
+    """The reader keeps only the columns it uses; errors still name the file's own line and
+    column, and a row cut short says how many fields it has."""
+    path = openface_csv(tmp_path / "of.csv", [{}, {"AU12_r": "x"}, {}])
+    line = path.read_text().splitlines()[2]
+    col = line.index(", x") + 3
+    with pytest.raises(FormatError, match=rf"of\.csv:3:{col}: expected a number in column "
+                                          r"'AU12_r'"):
+        read_openface(path)
+    text = openface_csv(path, [{}, {}, {}]).read_text().splitlines()
+    text[3] = ", ".join(text[3].split(", ")[:400])
+    path.write_text("\n".join(text) + "\n")
+    with pytest.raises(FormatError, match=rf"of\.csv:4: expected {len(openface_header())} "
+                                          r"fields, got 400"):
+        read_openface(path)
