@@ -66,7 +66,7 @@ def bare_render_ms(sweep, items, repeats: int = 1,
 
     from facer.batch import worker
     from facer.facs import parse_code
-    from facer.render.scene import parse_camera
+    from facer.render.options import parse_camera
 
     kept, _ = worker._kept(sweep, "builtin")
     face = kept.face

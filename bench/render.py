@@ -232,7 +232,7 @@ def main() -> None:
     ap.add_argument("--aa", default="none", help="facer's anti-aliasing (video default: none)")
     args = ap.parse_args()
     from facer.render.offscreen import ensure_offscreen
-    from facer.render.scene import parse_size
+    from facer.render.options import parse_size
 
     size = parse_size(args.size)
     info = ensure_offscreen()

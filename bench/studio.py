@@ -187,7 +187,7 @@ def browser_side(samples: int, size) -> list[float] | str:
 
 
 def main() -> None:
-    from facer.render.scene import parse_size
+    from facer.render.options import parse_size
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--size", default="640x480")

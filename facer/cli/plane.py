@@ -248,7 +248,7 @@ def run(args: argparse.Namespace) -> int:
 
     from facer.emotion import load_presets
     from facer.io import faces
-    from facer.render.scene import parse_camera
+    from facer.render.options import parse_camera
     from facer.io.atomic import check_target
     from facer.render.video import image_format, write_image
 

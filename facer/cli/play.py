@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     from facer.progress import Progress
     from facer.errors import FormatError
     from facer.io.atomic import check_target
-    from facer.render.scene import Scene, check_render_memory, parse_camera, parse_size
+    from facer.render.options import check_render_memory, parse_camera, parse_size
+    from facer.render.scene import Scene
     from facer.render.video import check_quality, render_clip, video_format, video_size
     from facer.renderdofs import with_render_dofs
 

@@ -155,7 +155,8 @@ def pose_values(face, args) -> "np.ndarray":  # noqa: F821
 def run(args: argparse.Namespace) -> int:
     from facer.io.atomic import check_target
     from facer.io.faces import load_face, with_au_map
-    from facer.render.scene import Scene, check_render_memory, parse_camera, parse_size
+    from facer.render.options import check_render_memory, parse_camera, parse_size
+    from facer.render.scene import Scene
     from facer.render.video import image_format, write_image
     from facer.renderdofs import with_render_dofs
 

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         raise FacerError(f"--port: expected 0..65535, got {args.port}")
     from facer.io.faces import face_animations, load_face
     from facer.io.presets import check_folder
-    from facer.render.scene import parse_size
+    from facer.render.options import parse_size
     from facer.studio.app import Studio, busy_port, port_free
 
     size = parse_size(args.size)

@@ -110,8 +110,9 @@ class PartMasks:
                                                  vtkRenderWindow)
 
         from facer.render import shading
-        from facer.render.scene import (OPEN_EDGE_RINGS, _against_normals, _cullable,
-                                        _id_array_type, _near_open_edges)
+        from facer.render.topology import (OPEN_EDGE_RINGS, against_normals, cullable,
+                                           near_open_edges)
+        from facer.render.vtkutil import id_array_type
 
         mesh = scene.mesh
         self.size = scene.size
@@ -137,11 +138,11 @@ class PartMasks:
         for pid in np.unique(tri_id[keep]):
             index = np.flatnonzero(keep & (tri_id == pid))
             tris = all_tris[index]
-            flip = _against_normals(tris, points, normals)
+            flip = against_normals(tris, points, normals)
             tris = tris.copy()
             tris[flip] = tris[flip][:, [0, 2, 1]]
-            if _cullable(tris, points, normals):
-                near = _near_open_edges(tris, OPEN_EDGE_RINGS)
+            if cullable(tris, points, normals):
+                near = near_open_edges(tris, OPEN_EDGE_RINGS)
                 groups[True].append(index[~near])
                 groups[False].append(index[near])
                 all_tris[index] = tris
@@ -163,7 +164,7 @@ class PartMasks:
             poly.SetPoints(vpts)
             cells = vtkCellArray()
             cells.SetData(3, numpy_to_vtk(all_tris[index].ravel(), deep=True,
-                                          array_type=_id_array_type()))
+                                          array_type=id_array_type()))
             poly.SetPolys(cells)
             # the id itself is the red channel (uint8 through the pipeline unchanged)
             rgb = np.zeros((len(index), 3), np.uint8)

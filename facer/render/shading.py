@@ -11,7 +11,7 @@ then costs one gather ``lut[round(b·(L-1)), j]`` per vertex (numpy, no colour-s
 
 Wrinkles. A vertex's wrinkle value ``w`` (the ``"wrinkle"`` channel, 0..1) says where and how much
 the skin creases; a crease map ``c(u, v)`` (0..1, a texture in UV space) says where the crease
-lines are. Per fragment (GLSL, :mod:`facer.render.scene`)::
+lines are. Per fragment (GLSL, :mod:`facer.render.shaders`)::
 
     h      = w · c(uv)                                         crease strength
     colour = colour · (1 - wrinkle_depth · h)                  darkening (diffuse and ambient)
@@ -446,4 +446,3 @@ def load_wrinkle_map(value: object, where: str) -> np.ndarray:
         raise ShapeError(f"{where}: wrinkle_map: expected values in 0..1, got "
                          f"{float(np.nanmin(arr)):.3g}..{float(np.nanmax(arr)):.3g}")
     return arr
-

@@ -83,7 +83,7 @@ class Studio:
                  size=(640, 480), warnings=()) -> None:
         from trame.app import get_server
 
-        from facer.render.scene import CAMERAS
+        from facer.render.options import CAMERAS
         from facer.studio.pipeline import FacePipeline
 
         self.model = StudioModel(character, presets_folder, presets, animations)

@@ -79,12 +79,12 @@ def test_points_off_the_plane_and_odd_codes_are_refused(tmp_path, rig_face, caps
 
 def test_size_beyond_the_memory_available_is_refused_with_the_numbers(tmp_path, rig_face,
                                                                       capsys, monkeypatch):
-    from facer.render import scene
+    from facer.render import options
 
-    monkeypatch.setattr(scene, "available_memory", lambda: 2 * 2**30)
+    monkeypatch.setattr(options, "available_memory", lambda: 2 * 2**30)
     assert main(["render", "-q", "--size", "8192x8192", "-o", str(tmp_path / "x.png")]) == 2
     one_line_error(capsys, "needs about 12.8 GiB", "2.0 GiB available", "--aa fxaa")
-    monkeypatch.setattr(scene, "available_memory", lambda: 2**29)
+    monkeypatch.setattr(options, "available_memory", lambda: 2**29)
     assert main(["play", "clip.toml", "-q", "--size", "4096x4096", "--aa", "none",
                  "-o", str(tmp_path / "x.mp4")]) == 2
     one_line_error(capsys, "needs about 1.1 GiB", "0.5 GiB available")

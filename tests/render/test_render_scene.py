@@ -9,7 +9,8 @@ import pytest
 
 from facer.character import Character, Frame, Mesh
 from facer.errors import RenderError, ShapeError, UnknownNameError
-from facer.render.scene import BACKGROUND, Scene, parse_camera, parse_size
+from facer.render.options import parse_camera, parse_size
+from facer.render.scene import BACKGROUND, Scene
 
 from render_helpers import SIZE, lab, window
 
