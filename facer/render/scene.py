@@ -441,6 +441,10 @@ class Scene:
         distance (the camera render DOFs; :meth:`set_camera` is ``scale`` 1)."""
         self._aimed = (az, el, scale)
         view = view_from(self._framed, self.size, az, el, scale)
+        self._view = view
+        axis = view.position - view.focal
+        self._view_axis = (axis / np.linalg.norm(axis)).astype(np.float32)
+        self._clipping = view.clipping
         cam = self._camera
         cam.SetViewAngle(VIEW_ANGLE)
         cam.SetFocalPoint(*view.focal)
@@ -451,6 +455,9 @@ class Scene:
             points, poly = self._backdrop
             points[:] = view.backdrop
             poly.GetPoints().Modified()
+        # the backdrop's distance along the view, as framed and as last placed
+        self._behind = self._backdrop_at = float((view.position - view.backdrop[0])
+                                                 @ self._view_axis)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Pixel positions of world ``points (N, 3)`` in the returned images: ``(N, 2)``
@@ -482,6 +489,7 @@ class Scene:
         # the parts gather rows of one contiguous float32 frame (a batch evaluated at once may
         # be laid out time-innermost, and np.take would copy a strided source once per part)
         P, N = self._contiguous(P, 0), self._contiguous(N, 1)
+        self._clip_to(P)
         names = tuple(getattr(frame, "channel_names", ()) or ())
         # the scene's channel columns, looked up by name in this frame's order
         col = self._frame_columns(names) if names != self.channel_names else None
@@ -508,6 +516,30 @@ class Scene:
                 np.take(column(p.wrinkle_col), p.vid, out=p.wrinkle)
             for arr in p.vtk_arrays:  # the mapper re-uploads these; topology is unchanged
                 arr.Modified()
+
+    def _clip_to(self, P: np.ndarray) -> None:
+        """Keep the frame's points ``P (n, 3)`` between the clipping planes and in front of the
+        backdrop: the range framed from the rest pose, widened while a pose leaves it (a head
+        moved toward the camera would otherwise lose its nose to the near plane, one moved
+        away would pass behind the backdrop)."""
+        view, axis = self._view, self._view_axis
+        eye = float(view.position @ axis)
+        depth = eye - P @ axis                                   # (n,) distance along the view
+        near, far = view.clipping
+        margin = 0.02 * (far - near)
+        lo, hi = float(depth.min()) - margin, float(depth.max()) + margin
+        behind = self._behind
+        back = max(behind, hi)
+        want = (near if lo >= near else max(lo, 1e-3 * near),
+                far if back + margin <= far else back + margin)
+        if want != self._clipping:
+            self._clipping = want
+            self._camera.SetClippingRange(*want)
+        if self._backdrop is not None and back != self._backdrop_at:
+            points, poly = self._backdrop
+            points[:] = view.position + (view.backdrop - view.position) * (back / behind)
+            poly.GetPoints().Modified()
+            self._backdrop_at = back
 
     def look(self, frame, i: int = 0) -> dict[str, float]:
         """The render DOF values frame ``i`` is drawn with (defaults where it has none)."""

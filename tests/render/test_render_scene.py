@@ -312,3 +312,26 @@ def test_translucent_parts_still_blend_over_the_background():
     # the translucent sphere lies between the background and the opaque sphere
     share = (centre[0.4] - background) / (centre[1.0] - background)
     assert np.all((share > 0.2) & (share < 0.9)), share
+
+
+@pytest.mark.parametrize("toward", [1.0, -2.0])
+def test_a_face_moved_along_the_view_is_neither_clipped_nor_hidden(rig, toward):
+    """The view is framed on the rest pose; a pose that brings the face a head's length toward
+    the camera keeps its nose (the near plane follows), one that takes it two lengths away
+    stays in front of the backdrop, and the rest pose renders as framed."""
+    rest = rig.evaluate({})
+    span = float(np.ptp(rest.points[0], axis=0).max())
+    moved = dataclasses.replace(rest, points=rest.points + np.float32([0, 0, toward * span]))
+    with Scene(rig, camera="front", size=SIZE, aa="none") as sc:
+        before = sc.render(rest)
+        image = sc.render(moved)
+        again = sc.render(rest)
+        nose = moved.points[0][np.argmax(moved.points[0][:, 2])]
+        col, row = np.round(sc.project(nose[None])[0]).astype(int)
+    np.testing.assert_array_equal(again, before)
+    fg = foreground(image)
+    assert fg[row, col], "the point nearest the camera is not drawn"
+    ratio = fg.sum() / foreground(before).sum()
+    # nearer, the face is larger (about (2.5 / 1.5)^2 for a head framed at 2.5 lengths);
+    # further, smaller, but drawn
+    assert (ratio > 1.8) if toward > 0 else (0.05 < ratio < 0.6), ratio
