@@ -127,8 +127,11 @@ aus = { AU12 = [0, 1] }
     proc = subprocess.Popen([sys.executable, "-m", "facer", "batch", str(sweep), "-o", str(out),
                              "--workers", "2", "-q"], env=env, stderr=subprocess.PIPE,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(list((out / "labels").glob("*.json"))) < 3:
+    # wait for three items however loaded the machine is (the deadline only guards a hang)
+    deadline = time.monotonic() + 900
+    while len(list((out / "labels").glob("*.json"))) < 3:
+        assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+        assert time.monotonic() < deadline, "no item rendered in 15 minutes"
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
