@@ -6,8 +6,10 @@ Prints, for K random identities: the time to build each new identity over the (a
 face, the time to load it again from the on-disk cache (a fresh in-memory cache), and their
 ratio; the time of a 30-frame evaluation of the built-in face and of an identity face, and
 of rendering frames of the built-in face and of three identities (identity never slows
-evaluation or rendering: the ratios should be about 1). Times are wall-clock seconds on this
-machine, now; compare the ratios, not the absolute numbers.
+evaluation or rendering: the ratios should be about 1); the time to build a scene for a new
+identity with the open-edge rings computed (no topology cache), read from the disk cache (a
+new process) and kept in memory (a batch worker's next identity), and their ratios. Times are
+wall-clock seconds on this machine, now; compare the ratios, not the absolute numbers.
 """
 
 from __future__ import annotations
@@ -92,7 +94,47 @@ def main() -> int:
         for name, ts in per.items():
             print(f"render 320x240 {name}: {min(ts) * 1e3:.1f} ms/frame, / built-in "
                   f"{min(ts) / ref:.2f}")
+    scene_costs(base, res, args.count)
     return 0
+
+
+def scene_costs(base, res: int, count: int) -> None:
+    """A new identity's scene (320x240): open-edge rings uncached, from disk, in memory."""
+    import functools
+
+    import numpy as np
+
+    from facer.identity import cache, random_identity
+    from facer.render import scene as scene_mod
+    from facer.render import topology
+    from facer.render.scene import Scene
+
+    faces = [cache.identity_face(random_identity(100 + s), res) for s in range(max(count, 2))]
+    for face in faces:                          # crease maps, colour tables, rings: on disk
+        with Scene(face, size=(320, 240), aa="none"):
+            pass
+    cached = scene_mod.near_open_edges
+    uncached = functools.partial(topology.near_open_edges, cache=False)
+    times: dict[str, list[float]] = {"uncached": [], "disk": [], "memory": []}
+    for r, face in enumerate(faces * 2):        # interleaved rounds, the order turned
+        order = ("uncached", "disk", "memory") if r % 2 == 0 else ("memory", "disk", "uncached")
+        for how in order:
+            scene_mod.near_open_edges = uncached if how == "uncached" else cached
+            if how == "disk":
+                topology.clear_memory()
+            elif how == "memory":               # the previous identity's scene: its rings
+                with Scene(faces[(r - 1) % len(faces)], size=(320, 240), aa="none"):
+                    pass
+            t = time.perf_counter()
+            with Scene(face, size=(320, 240), aa="none"):
+                pass
+            times[how].append(time.perf_counter() - t)
+    scene_mod.near_open_edges = cached
+    med = {how: float(np.median(ts)) for how, ts in times.items()}
+    print(f"new identity's scene 320x240 (median of {len(faces * 2)}): open-edge rings "
+          f"uncached {med['uncached']:.3f} s, from disk {med['disk']:.3f} s "
+          f"({med['uncached'] / med['disk']:.2f}x faster), in memory {med['memory']:.3f} s "
+          f"({med['uncached'] / med['memory']:.2f}x faster)")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""The on-disk cache of built render assets (skin colour tables, crease maps).
+"""The on-disk cache of built render assets (skin colour tables, crease maps, the triangles
+near open edges).
 
 Entries are ``.npy`` files (no pickles) under ``$FACER_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/facer``, else ``~/.cache/facer``; ``FACER_CACHE_DIR=""`` switches caching off.

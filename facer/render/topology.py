@@ -5,18 +5,31 @@ split of a mesh's triangles into parts.
 
 Shared by :mod:`facer.render.scene` and :mod:`facer.render.masks`, which must agree on what
 is culled.
+
+:func:`near_open_edges` depends on a part's triangles alone (the topology every identity of a
+face shares), and costs ~0.5 s over the built-in face's parts: it is kept per topology, in
+memory (the last :data:`MEMORY_ENTRIES` parts of this process) and on disk in the render
+cache's folder (:mod:`facer.render.cache`), keyed by a hash of the part's triangles with each
+row's vertices sorted (winding does not change the answer, so the scene and the masks share
+an entry).
 """
 
 from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
 
 import numpy as np
 
 from facer.errors import ShapeError
 
-__all__ = ["OPEN_EDGE_RINGS", "against_normals", "channel_support", "cullable",
-           "near_open_edges", "split_parts"]
+__all__ = ["OPEN_EDGE_RINGS", "against_normals", "channel_support", "clear_memory", "cullable",
+           "near_open_edges", "open_edges_key", "split_parts"]
 
 OPEN_EDGE_RINGS = 6  # triangles this close to a slit keep their back faces
+MEMORY_ENTRIES = 64  # parts whose open-edge rings this process keeps (a face has ~15)
+_VERSION = 1         # of the open-edge rings' rule: a new version is a new cache key
+_memory: OrderedDict[str, np.ndarray] = OrderedDict()
 
 
 def split_parts(mesh, m: int) -> dict[str, np.ndarray]:
@@ -70,9 +83,47 @@ def channel_support(morphs, name: str, n: int) -> np.ndarray | None:
     return reach
 
 
-def near_open_edges(tris: np.ndarray, rings: int) -> np.ndarray:
-    """(m,) bool: triangles within ``rings`` vertex rings of an open edge (an edge with one
-    triangle: slits, rims, seams)."""
+def open_edges_key(tris: np.ndarray, rings: int) -> hashlib._Hash:
+    """The cache key of :func:`near_open_edges`: the rule's version, ``rings``, the shape and
+    the triangles ``(m, 3)`` with each row's vertex ids sorted."""
+    canon = np.sort(np.asarray(tris, dtype=np.int64).reshape(-1, 3), axis=1)
+    h = hashlib.sha256(f"open-edges {_VERSION} rings={int(rings)} m={len(canon)}\n".encode())
+    h.update(np.ascontiguousarray(canon).tobytes())
+    return h
+
+
+def near_open_edges(tris: np.ndarray, rings: int, cache: bool = True) -> np.ndarray:
+    """(m,) bool, read-only: triangles within ``rings`` vertex rings of an open edge (an edge
+    with one triangle: slits, rims, seams). With ``cache`` the answer is kept per topology
+    (module docstring); ``cache=False`` computes it."""
+    if not cache:
+        return _near_open_edges(tris, rings)
+    key = open_edges_key(tris, rings)
+    digest = key.hexdigest()
+    hit = _memory.get(digest)
+    if hit is not None:
+        _memory.move_to_end(digest)
+        return hit
+    from facer.render.cache import cache_file, load_array, save_array
+
+    path = cache_file("open-edges", key, 24)
+    near = load_array(path, (len(tris),), np.bool_)
+    if near is None:
+        near = _near_open_edges(tris, rings)
+        save_array(path, near)
+    near.setflags(write=False)
+    _memory[digest] = near
+    while len(_memory) > MEMORY_ENTRIES:
+        _memory.popitem(last=False)
+    return near
+
+
+def clear_memory() -> None:
+    """Forget the open-edge rings kept in this process (the disk cache stays)."""
+    _memory.clear()
+
+
+def _near_open_edges(tris: np.ndarray, rings: int) -> np.ndarray:
     from scipy import sparse
 
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
