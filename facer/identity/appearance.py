@@ -16,8 +16,8 @@ is the same skin with ``H + 1.2`` (more blood under the same melanin: a deep red
 pink on fair skin), and the lips are the skin with ``0.9 M`` and ``H + 0.9``.
 
 The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (11)
-and kept in the render cache's folder; an identity's colours are a bilinear look-up and numpy
-CIELAB -> sRGB, so only the first identity on a machine imports colour-science.
+and kept in the cache folder (:mod:`facer.cachedir`); an identity's colours are a bilinear
+look-up and numpy CIELAB -> sRGB, so only the first identity on a machine imports colour-science.
 
 Every colour is calibrated in CIELAB so that the default identity gives the renderer's default
 materials exactly (``colour(p) + Lab_default - colour(p_default)``): appearance is continuous
@@ -104,8 +104,8 @@ def _build_tables() -> np.ndarray:
 @functools.lru_cache(maxsize=1)
 def _tables() -> tuple[np.ndarray, np.ndarray]:
     """(spectral Lab grids (3, M, H, 3), anchor Labs (A, 3)): built once with colour-science,
-    then kept on disk (the render cache's folder)."""
-    from facer.render.cache import cache_file, load_array, save_array
+    then kept on disk (the cache folder)."""
+    from facer.cachedir import cache_file, load_array, save_array
 
     size = len(_SPECTRAL) * len(_GRID_M) * len(_GRID_H) * 3 + 3 * len(_ANCHORS)
     key = repr((_FORMAT, _GRID_M.size, _GRID_H.size, _SPECTRAL, _ANCHORS, _IRIS, _HAIR))

@@ -1,9 +1,9 @@
 """Identity faces by spec: built once per process, their warped arrays kept on disk.
 
 ``identity_face(identity, resolution)`` applies the identity to the built-in face at that
-resolution. In memory: the last 8 identity faces. On disk (the render cache's folder,
-``$FACER_CACHE_DIR`` / ``$XDG_CACHE_HOME/facer`` / ``~/.cache/facer``; ``FACER_CACHE_DIR=""``
-switches it off): one ``.npy`` of every warped array (rest points and normals, every shape's
+resolution. In memory: the last 8 identity faces. On disk (the cache folder,
+:mod:`facer.cachedir`: ``$FACER_CACHE_DIR`` / ``$XDG_CACHE_HOME/facer`` / ``~/.cache/facer``;
+``FACER_CACHE_DIR=""`` switches it off): one ``.npy`` of every warped array (rest points and normals, every shape's
 position and normal deltas, joint pivots), keyed by the identity's values, the resolution and
 a digest of the source of ``facer/face`` and ``facer/identity`` (a changed sculpt or warp is
 rebuilt, never loaded stale). The cached load skips the warp and its Jacobians; it rebuilds
@@ -39,7 +39,7 @@ def source_digest() -> str:
 
 
 def cache_path(identity: Identity, resolution: int):
-    from facer.render.cache import cache_file
+    from facer.cachedir import cache_file
 
     key = repr((_FORMAT, identity.digest(), int(resolution), source_digest()))
     return cache_file("identity", hashlib.sha1(key.encode()), 24)
@@ -105,7 +105,7 @@ def clear_memory() -> None:
 def _build(identity: Identity, resolution: int):
     from facer.face import builtin_face
     from facer.identity.apply import apply_identity
-    from facer.render.cache import save_array
+    from facer.cachedir import save_array
 
     base = builtin_face(resolution)
     if identity.is_default:

@@ -1,6 +1,6 @@
 """The on-disk cache of parsed face files: arrays in one file per source, no pickles.
 
-The folder is the project's cache folder (:func:`cache_root`): ``$FACER_CACHE_DIR``, else
+The folder is the project's cache folder (:mod:`facer.cachedir`): ``$FACER_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/facer``, else ``~/.cache/facer``; ``FACER_CACHE_DIR=""`` switches caching
 off. An entry's key is a hash of the reader's name and version, its parameters and, for every
 file read, its absolute path, size and modification time (nanoseconds): an edited, touched,
@@ -17,22 +17,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cache_root", "file_key", "cached_arrays", "write_arrays", "read_arrays"]
+from facer.cachedir import cache_file, write_entry
 
-
-def cache_root() -> Path | None:
-    """The cache folder, or None when caching is off (``FACER_CACHE_DIR=""``)."""
-    root = os.environ.get("FACER_CACHE_DIR")
-    if root == "":
-        return None
-    return Path(root) if root else Path(os.environ.get("XDG_CACHE_HOME") or
-                                        Path.home() / ".cache") / "facer"
+__all__ = ["file_key", "cached_arrays", "write_arrays", "read_arrays"]
 
 
 def file_key(paths: Iterable[Path], **params) -> hashlib._Hash:
@@ -50,23 +42,14 @@ def cached_arrays(prefix: str, key: hashlib._Hash,
 
     Arrays must be numeric or strings (``np.str_``); object arrays are refused by numpy.
     """
-    root = cache_root()
-    path = None if root is None else root / f"{prefix}-{key.hexdigest()[:24]}.arrays"
+    path = cache_file(prefix, key, 24, ".arrays")
     if path is not None and path.is_file():
         try:
             return read_arrays(path)
         except (OSError, ValueError, EOFError, KeyError, UnicodeDecodeError):
             pass                                # damaged: rebuilt below
     arrays = dict(build())
-    if path is not None:
-        from facer.io.atomic import atomic_path
-
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with atomic_path(path) as tmp:
-                write_arrays(tmp, arrays)
-        except OSError:
-            pass
+    write_entry(path, lambda tmp: write_arrays(tmp, arrays))
     return arrays
 
 

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from facer.render.cache import cache_file, load_array, save_array
+from facer.cachedir import cache_file, load_array, save_array
 
 __all__ = ["FaceFrame", "face_frame", "crease_field", "crease_map", "CREASE_LANDMARKS"]
 

@@ -54,7 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from facer.errors import FormatError, ShapeError, shape_error
-from facer.render.cache import cache_file, load_array, save_array
+from facer.cachedir import cache_file, load_array, save_array
 
 __all__ = [
     "Material",

@@ -8,8 +8,8 @@ is culled.
 
 :func:`near_open_edges` depends on a part's triangles alone (the topology every identity of a
 face shares), and costs ~0.5 s over the built-in face's parts: it is kept per topology, in
-memory (the last :data:`MEMORY_ENTRIES` parts of this process) and on disk in the render
-cache's folder (:mod:`facer.render.cache`), keyed by a hash of the part's triangles with each
+memory (the last :data:`MEMORY_ENTRIES` parts of this process) and on disk in the cache
+folder (:mod:`facer.cachedir`), keyed by a hash of the part's triangles with each
 row's vertices sorted (winding does not change the answer, so the scene and the masks share
 an entry).
 """
@@ -104,7 +104,7 @@ def near_open_edges(tris: np.ndarray, rings: int, cache: bool = True) -> np.ndar
     if hit is not None:
         _memory.move_to_end(digest)
         return hit
-    from facer.render.cache import cache_file, load_array, save_array
+    from facer.cachedir import cache_file, load_array, save_array
 
     path = cache_file("open-edges", key, 24)
     near = load_array(path, (len(tris),), np.bool_)
