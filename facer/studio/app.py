@@ -84,8 +84,10 @@ class Studio:
         from trame.app import get_server
 
         from facer.render.options import CAMERAS
+        from facer.renderdofs import with_render_dofs
         from facer.studio.pipeline import FacePipeline
 
+        character = with_render_dofs(character)  # clips may key lights, tint and camera
         self.model = StudioModel(character, presets_folder, presets, animations)
         self.pipe = FacePipeline(character, size=size)
         self.server = server = get_server(f"facer-studio-{id(self)}", client_type="vue3")
@@ -103,6 +105,8 @@ class Studio:
             "image": "", "status": "", "code": m.code(), "code_error": "",
             "au_text": {k: m.letter(k) for k in m.values},
             "cameras": list(CAMERAS), "camera": "front", "azimuth": 0, "elevation": 0,
+            "distance": m.view.get("camera.distance", 1.0),
+            "key_light": m.view.get("light.key", 1.0), "view_text": "",
             "methods": list(METHODS),
             "method": m.method, "plane_points": m.plane_points(), "plane_mark": None,
             "plane_text": "click or drag on the plane", "plane_weights": [],
@@ -174,6 +178,18 @@ class Studio:
                 return
             if (az, el) != tuple(self.pipe.scene.camera):
                 self.pipe.set_camera((az, min(80.0, max(-80.0, el))))
+                self._touch()
+
+        @state.change("distance", "key_light")
+        def _on_view(distance, key_light, **_):
+            changed = False
+            for name, value in (("camera.distance", distance), ("light.key", key_light)):
+                if name in m.view and isinstance(value, (int, float)):
+                    try:
+                        changed |= m.set_view(name, value)
+                    except FacerError:
+                        continue
+            if changed:
                 self._touch()
 
         @ctrl.trigger("orbit")
@@ -362,12 +378,20 @@ class Studio:
             t = self.pipe.timings
             with self.state:
                 self.state.image = url
+                self.state.view_text = self._view_text()
                 self.state.status = (f"rig {t['rig'] * 1e3:.0f} ms  render "
                                      f"{t['render'] * 1e3:.0f} ms  jpeg "
                                      f"{t['encode'] * 1e3:.0f} ms  total "
                                      f"{(time.perf_counter() - t0) * 1e3:.0f} ms")
             self.last_push = time.perf_counter()
             await asyncio.sleep(0)  # let the page's newer edits in before the next picture
+
+    def _view_text(self) -> str:
+        """What the last picture was drawn with: camera direction and distance, key light."""
+        az, el, dist = self.pipe.view()
+        key = self.pipe.look.get("light.key", 1.0)
+        return (f"azimuth {round(az, 1):g}, elevation {round(el, 1):g}, distance {dist:.2f}, "
+                f"key light {key:.2f}")
 
     async def _play(self) -> None:
         state, m = self.state, self.model

@@ -10,7 +10,9 @@ moves a joint (head, jaw, eyes), the first pose, and every :data:`FULL_EVERY`-th
 float64 sums never drift) go through ``character.evaluate`` in full.
 
 The result is ``character.evaluate(values)`` to float32 round-off (the test suite checks it
-over random edit sequences). On the built-in face an AU12 edit (two targets, 3 323 of the
+over random edit sequences), resolved DOF values included (``Frame.dof_values``: the renderer
+reads the render DOFs and an identity morph's colours from them; an edit of those alone moves
+no vertex). On the built-in face an AU12 edit (two targets, 3 323 of the
 25 980 vertices) took 0.51 ms instead of 3.15 ms (best of 50 edits; medians 1.8 vs 7.7 ms on
 a loaded machine; ``bench/studio.py`` prints both paths' medians): the rig becomes a small
 part of an edit, whose cost is the render.
@@ -64,7 +66,7 @@ class IncrementalRig:
 
     def _weights_angles(self, values: np.ndarray):
         ch = self.character
-        resolved = ch.pose_values(values)
+        resolved = self._resolved = ch.pose_values(values)
         act = self.morphs.activations(ch.rig.morph_weights(resolved, self.morphs.names))[0]
         angles = None
         if ch.skeleton is not None:
@@ -111,7 +113,8 @@ class IncrementalRig:
 
     def _frame(self) -> Frame:
         return Frame(self._points[None].copy(), self._normals[None].copy(),
-                     self._channels[None].copy(), self.morphs.channel_names)
+                     self._channels[None].copy(), self.morphs.channel_names,
+                     self._resolved.copy(), self.character.dofs.names)
 
     def _full(self, values, act, angles) -> Frame:
         ch, m = self.character, self.morphs

@@ -111,19 +111,36 @@ def _face_column(html, v3) -> None:
                  raw_attrs=['draggable="false"',
                             '@pointermove="$event.buttons === 1 && '
                             "trigger('orbit', [$event.movementX, $event.movementY])\""])
-        with html.Div(classes="d-flex align-center mt-2", style="gap: 8px"):
-            v3.VSelect(label="camera", items=("cameras", []), v_model=("camera", "front"),
-                       density="compact", hide_details=True, style="max-width: 180px")
-            html.Span("azimuth", style="font-size: 12px")
-            _range(html, "azimuth", "azimuth", -180, 180, 1, "30%")
-            html.Span("elevation", style="font-size: 12px")
-            _range(html, "elevation", "elevation", -80, 80, 1, "20%")
+        _view_group(html, v3)
         v3.VTextField(label="FACS code", v_model=("code", "0"), density="compact",
                       classes="mt-3", hide_details=True, spellcheck="false",
                       style="font-family: monospace")
         html.Pre("{{ code_error }}", v_show="code_error", classes="text-error mt-1",
                  style="white-space: pre; font-size: 13px; overflow-x: auto",
                  raw_attrs=['role="alert"', 'aria-label="code error"'])
+
+
+def _view_group(html, v3) -> None:
+    """View & light: the camera (preset, azimuth, elevation: the scene's own direction) and
+    the scales of the camera distance and the key light (render DOFs, 1: as the pose or clip
+    says); the server's account of what the picture was drawn with below them."""
+    with html.Div(classes="mt-2", raw_attrs=['role="group"', 'aria-label="view and light"']):
+        with html.Div(classes="d-flex align-center", style="gap: 8px"):
+            v3.VSelect(label="camera", items=("cameras", []), v_model=("camera", "front"),
+                       density="compact", hide_details=True, style="max-width: 180px")
+            html.Span("azimuth", style="font-size: 12px")
+            _range(html, "azimuth", "azimuth", -180, 180, 1, "30%")
+            html.Span("elevation", style="font-size: 12px")
+            _range(html, "elevation", "elevation", -80, 80, 1, "20%")
+        with html.Div(classes="d-flex align-center mt-1", style="gap: 8px; font-size: 12px"):
+            html.Span("distance")
+            _range(html, "distance", "distance", 0.5, 3, 0.05)
+            html.Span("{{ distance.toFixed(2) }}", style="width: 32px; font-family: monospace")
+            html.Span("key light")
+            _range(html, "key light", "key_light", 0, 3, 0.05)
+            html.Span("{{ key_light.toFixed(2) }}", style="width: 32px; font-family: monospace")
+        html.Div("{{ view_text }}", style="font-size: 11px; font-family: monospace",
+                 classes="text-medium-emphasis", raw_attrs=['role="status"', 'aria-label="view"'])
 
 
 def _plane_card(html, v3) -> None:

@@ -24,6 +24,15 @@ The face shown
 ``"clip"`` (the open clip at the current frame). Picking a point of the plane also sets the
 sliders to the presets' AU intensities mixed with the plane's weights there (the AU-space
 image of the same convex blend), so that the point can be saved as a preset.
+
+View and light
+--------------
+A face with the render DOFs (:func:`facer.renderdofs.with_render_dofs`; the studio adds them)
+shows a clip's lights, tint and camera as ``facer play`` does. :attr:`StudioModel.view` holds
+the page's own scales of :data:`VIEW_DOFS` (``camera.distance``, ``light.key``; 1: as the
+pose or clip says): the face shown has each of them times its scale, clamped to the DOF's
+range. The camera's direction is the scene's own (the page's camera, azimuth and elevation),
+to which a clip's ``camera.azimuth`` / ``camera.elevation`` add, as to ``--camera``.
 """
 
 from __future__ import annotations
@@ -39,7 +48,7 @@ from facer.emotion import METHODS, EmotionPlane, Preset
 from facer.errors import FacerError, FormatError
 from facer.facs import AU_CATALOGUE, CodeError, LetterTable, format_code, parse_code, split_key
 
-__all__ = ["REGIONS", "STEP", "AUSlider", "StudioModel", "au_sliders"]
+__all__ = ["REGIONS", "STEP", "VIEW_DOFS", "AUSlider", "StudioModel", "au_sliders"]
 
 #: Face regions of the AU panel, in panel order, and the FACS numbers each holds.
 REGIONS: dict[str, tuple[int, ...]] = {
@@ -56,6 +65,9 @@ _REGION_OF = {n: region for region, numbers in REGIONS.items() for n in numbers}
 
 #: Slider resolution: intensities are kept on this grid (the letters' values lie on it).
 STEP = 0.01
+
+#: Render DOFs the page scales (module docstring).
+VIEW_DOFS = ("camera.distance", "light.key")
 
 
 @dataclass(frozen=True)
@@ -142,6 +154,7 @@ class StudioModel:
         self.player = None
         self.frame = 0
         self._planes: dict[str, EmotionPlane] = {}
+        self.view: dict[str, float] = {n: 1.0 for n in VIEW_DOFS if n in self.dofs}
         self.set_presets(presets)
 
     # -- AUs -----------------------------------------------------------------------------
@@ -417,14 +430,47 @@ class StudioModel:
         return self.dofs.remap(pose.values, pose.names) if pose.names != self.dofs.names \
             else pose.values
 
+    # -- view and light ----------------------------------------------------------------------
+    def set_view(self, name: str, scale: float) -> bool:
+        """Scale the render DOF ``name`` of :data:`VIEW_DOFS` (1: as the pose or clip says);
+        True if it changed. Non-finite or negative scales are refused."""
+        if name not in self.view:
+            from facer.errors import UnknownNameError
+
+            raise UnknownNameError("view control", [name], list(self.view))
+        try:
+            v = float(scale)
+        except (TypeError, ValueError):
+            v = math.nan
+        if not (math.isfinite(v) and v >= 0.0):
+            raise FormatError(f"{name}: expected a scale >= 0, got {scale!r}")
+        changed = self.view[name] != v
+        self.view[name] = v
+        return changed
+
+    def _with_view(self, values: np.ndarray) -> np.ndarray:
+        """``values (1, K)`` with the view's scales applied (a new array when any is not 1)."""
+        scaled = [(n, s) for n, s in self.view.items() if s != 1.0]
+        if not scaled:
+            return values
+        out = np.array(values, dtype=np.float64)
+        for name, s in scaled:
+            k = self.dofs.index(name)
+            d = self.dofs[name]
+            out[:, k] = np.clip(out[:, k] * s, d.min, d.max)
+        return out
+
     # -- the face ----------------------------------------------------------------------------
     def dof_values(self) -> np.ndarray:
-        """(1, K) DOF values of what the face shows now (see ``source``)."""
+        """(1, K) DOF values of what the face shows now (see ``source``), the view's scales
+        applied."""
         if self.source == "plane" and self.point is not None:
-            return self.plane().blend([self.point])
-        if self.source == "clip" and self.player is not None:
-            return self.clip_values()
-        return self.au_values()
+            values = self.plane().blend([self.point])
+        elif self.source == "clip" and self.player is not None:
+            values = self.clip_values()
+        else:
+            values = self.au_values()
+        return self._with_view(values)
 
     def preset_fields(self, preset: Preset) -> dict:
         """The page's preset fields filled from ``preset``."""

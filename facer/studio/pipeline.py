@@ -13,6 +13,7 @@ machine (see ``docs/studio.md``).
     pipe = FacePipeline(character, size=(640, 480), camera="front")
     url = pipe.image_url(values)       # values (1, K) in character.dofs order
     pipe.timings                       # {"rig": s, "render": s, "encode": s} of that call
+    pipe.look                          # the render DOF values that picture was drawn with
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ class FacePipeline:
         self.rig = IncrementalRig(character)
         self.scene = Scene(character, camera=camera, size=size, aa=aa)
         self.timings: dict[str, float] = {}
+        self.look: dict[str, float] = {}
         self.renders = 0
 
     @property
@@ -79,6 +81,7 @@ class FacePipeline:
         image = self.scene.render(frame)
         t2 = time.perf_counter()
         self.timings = {"rig": t1 - t0, "render": t2 - t1}
+        self.look = self.scene.look(frame)
         self.renders += 1
         return image
 
@@ -93,6 +96,15 @@ class FacePipeline:
     def image_url(self, values: np.ndarray) -> str:
         """``values (1, K)`` -> ``"data:image/jpeg;base64,..."`` for an ``<img src>``."""
         return "data:image/jpeg;base64," + base64.b64encode(self.jpeg(values)).decode("ascii")
+
+    def view(self) -> tuple[float, float, float]:
+        """(azimuth, elevation, distance scale) the last picture was seen from: the scene's
+        camera plus the frame's camera render DOFs (elevation held in -89..89, as the scene
+        does)."""
+        az, el = self.scene.camera
+        look = self.look
+        el = min(max(el + look.get("camera.elevation", 0.0), -89.0), 89.0)
+        return az + look.get("camera.azimuth", 0.0), el, look.get("camera.distance", 1.0)
 
     def close(self) -> None:
         self.scene.close()

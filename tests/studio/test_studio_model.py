@@ -164,6 +164,8 @@ def test_incremental_rig_matches_a_full_evaluation(face):
         np.testing.assert_allclose(got.normals, want.normals, atol=2e-5)
         np.testing.assert_allclose(got.channels, want.channels, atol=2e-5)
         assert got.channel_names == want.channel_names
+        assert got.dof_names == want.dof_names          # the renderer reads render DOFs here
+        np.testing.assert_array_equal(got.dof_values, want.dof_values)
     # edits of morph-only AUs went incrementally; head turns (joints) in full
     assert modes.count("incremental") > 10 and modes[0] == "full"
 
@@ -213,3 +215,88 @@ def test_a_gltf_face_with_one_sided_targets_and_its_own_animation(tmp_path, mode
     start = m.dof_values().copy()
     m.set_frame(len(player) - 1)
     assert m.dof_values()[0, face.dofs.index("jawOpen")] > start[0, face.dofs.index("jawOpen")]
+
+
+RENDER_CLIP = """name = "lights"
+fps = 10
+range = [0.0, 1.0]
+
+[[channel]]
+target = "light.key"
+keys = [[0.0, 1.0], [1.0, 0.3]]
+
+[[channel]]
+target = "camera.azimuth"
+keys = [[0.0, 0.0], [1.0, 30.0]]
+
+[[channel]]
+target = "skin.tint"
+keys = [[0.0, 0.0], [1.0, 0.5]]
+"""
+
+
+@pytest.fixture(scope="module")
+def render_face(face):
+    from facer.renderdofs import with_render_dofs
+
+    return with_render_dofs(face)
+
+
+def test_view_scales_the_render_dofs_of_the_pose_and_the_clip(render_face, tmp_path):
+    m = StudioModel(render_face, None, {})
+    key, dist = (render_face.dofs.index(n) for n in ("light.key", "camera.distance"))
+    assert m.view == {"camera.distance": 1.0, "light.key": 1.0}
+    rest = m.dof_values()
+    assert rest[0, key] == 1.0 and rest[0, dist] == 1.0
+    assert m.set_view("light.key", 0.5) and not m.set_view("light.key", 0.5)
+    m.set_view("camera.distance", 2.0)
+    shown = m.dof_values()
+    assert shown[0, key] == 0.5 and shown[0, dist] == 2.0
+    others = [k for k in range(len(render_face.dofs)) if k not in (key, dist)]
+    np.testing.assert_array_equal(shown[:, others], rest[:, others])
+    (tmp_path / "lights.toml").write_text(RENDER_CLIP)
+    m.open_clip(str(tmp_path / "lights.toml"))
+    m.set_frame(10)                          # the clip dims the key to 0.3; the view halves it
+    assert m.dof_values()[0, key] == pytest.approx(0.15)
+    m.set_view("camera.distance", 100.0)     # clamped to the DOF's range
+    assert m.dof_values()[0, dist] == render_face.dofs["camera.distance"].max
+    for bad in (float("nan"), -1.0, "x"):
+        with pytest.raises(FormatError, match="light.key"):
+            m.set_view("light.key", bad)
+    with pytest.raises(FacerError, match="camera.distance"):
+        m.set_view("camera.zoom", 1.0)
+
+
+def test_a_face_without_render_dofs_has_no_view_scales(face):
+    m = StudioModel(face, None, {})
+    assert m.view == {}
+    np.testing.assert_array_equal(m.dof_values(), m.au_values())
+
+
+@pytest.mark.render
+def test_a_clip_keying_render_dofs_draws_in_the_studio_as_facer_play(render_face, tmp_path):
+    from facer.player import Player
+    from facer.render.scene import Scene
+    from facer.studio.pipeline import FacePipeline
+
+    (tmp_path / "lights.toml").write_text(RENDER_CLIP)
+    m = StudioModel(render_face, None, {})
+    player = m.open_clip(str(tmp_path / "lights.toml"))
+    size = (96, 80)
+    # facer play: the player's frames, one scene at the camera asked for
+    frames = dict(enumerate(frame for _, frame in player))
+    with Scene(render_face, camera="front", size=size) as scene:
+        played = {i: scene.render(frames[i]) for i in (0, 10)}
+        looks = {i: scene.look(frames[i]) for i in (0, 10)}
+    pipe = FacePipeline(render_face, size=size, camera="front")
+    try:
+        for i in (0, 10):
+            m.set_frame(i)
+            got = pipe.image(m.dof_values())
+            assert pipe.look == pytest.approx(looks[i])
+            assert np.abs(got.astype(int) - played[i].astype(int)).max() <= 2, i
+        assert pipe.look["light.key"] == pytest.approx(0.3)
+        assert pipe.view() == pytest.approx((30.0, 0.0, 1.0))
+    finally:
+        pipe.close()
+    assert np.abs(played[10].astype(int) - played[0].astype(int)).mean() > 3

@@ -185,7 +185,7 @@ def test_page_loads_and_shows_a_face(page, workdir):
     assert warmth(centre) > 25 and warmth(corner) < 0
     assert centre.std() > 10  # shaded, not a flat fill
     for label in ("emotion plane", "FACS code", "preset name", "clip file", "AU12", "AU1",
-                  "azimuth"):
+                  "azimuth", "elevation", "distance", "key light", "view and light"):
         assert page.get_by_label(label, exact=True).count() == 1, label
     assert page.get_by_role("button", name="save preset").count() == 1
     page.screenshot(path=workdir / "studio-loaded.png")
@@ -365,6 +365,49 @@ def test_render_a_clip_to_video_from_the_page(page, workdir):
                            ".innerText.startsWith('wrote')", timeout=120_000)
     assert (workdir / "short.mp4").stat().st_size > 1000
     assert not [p for p in workdir.iterdir() if p.name.startswith(".short")]
+
+
+def view_text(page) -> str:
+    """The server's account of what the picture was drawn with."""
+    return page.get_by_label("view", exact=True).inner_text()
+
+
+def test_view_and_light_controls_reach_the_server(page, workdir):
+    page.get_by_label("azimuth", exact=True).fill("0")
+    wait_until(lambda: view_text(page).startswith("azimuth 0,"))
+    before = face_src(page)
+    page.get_by_label("azimuth", exact=True).fill("25")
+    turned = wait_new_face(page, before)
+    wait_until(lambda: view_text(page).startswith("azimuth 25, elevation 0,"))
+    assert changed(before, turned) > 0.02
+    save(workdir, "view-azimuth", turned)
+    page.get_by_label("key light", exact=True).fill("0.3")
+    dim = wait_new_face(page, turned)
+    wait_until(lambda: view_text(page).endswith("key light 0.30"))
+    centre = (slice(160, 320), slice(220, 420))            # the face, lit by the key
+    assert picture(dim)[centre].mean() < picture(turned)[centre].mean() - 5
+    page.get_by_label("distance", exact=True).fill("2")
+    far = wait_new_face(page, dim)
+    wait_until(lambda: "distance 2.00" in view_text(page))
+    assert changed(dim, far) > 0.02
+    page.screenshot(path=workdir / "studio-view.png")
+    page.get_by_label("key light", exact=True).fill("1")
+    page.get_by_label("distance", exact=True).fill("1")
+    page.get_by_label("azimuth", exact=True).fill("0")
+    wait_until(lambda: view_text(page) == "azimuth 0, elevation 0, distance 1.00, key light 1.00")
+    # a clip keying render DOFs plays with them, as in facer play
+    (workdir / "lights.toml").write_text(
+        'name = "lights"\nfps = 10\nrange = [0.0, 1.0]\n\n[[channel]]\ntarget = "light.key"\n'
+        'keys = [[0.0, 1.0], [1.0, 0.3]]\n\n[[channel]]\ntarget = "camera.azimuth"\n'
+        'keys = [[0.0, 0.0], [1.0, 30.0]]\n')
+    page.get_by_label("clip file").fill(str(workdir / "lights.toml"))
+    page.get_by_role("button", name="open clip").click()
+    wait_until(lambda: page.get_by_text("lights: 11 frames").count() == 1)
+    time.sleep(0.5)
+    before = face_src(page)
+    page.get_by_label("clip frame").fill("10")
+    wait_until(lambda: view_text(page) == "azimuth 30, elevation 0, distance 1.00, key light 0.30")
+    assert changed(before, face_src(page)) > 0.02
 
 
 def test_a_second_studio_on_the_port_gets_a_clear_error(server, workdir):
