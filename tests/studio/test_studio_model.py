@@ -275,7 +275,6 @@ def test_a_face_without_render_dofs_has_no_view_scales(face):
 
 @pytest.mark.render
 def test_a_clip_keying_render_dofs_draws_in_the_studio_as_facer_play(render_face, tmp_path):
-    from facer.player import Player
     from facer.render.scene import Scene
     from facer.studio.pipeline import FacePipeline
 
