@@ -21,9 +21,11 @@ __all__ = ["texture_colors", "MAX_TEXTURE_VALUES"]
 MAX_TEXTURE_VALUES = 8192 * 8192 * 4
 
 
-def texture_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> np.ndarray | None:
-    """(n, 3) sRGB 0..1 of base-colour texture ``tex_index`` at ``uv`` (facer's v-up), nearest
-    texel, repeat wrapping; None (with a warning) when the image cannot be read."""
+def texture_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str,
+                   stacklevel: int = 3) -> np.ndarray | None:
+    """(n, 3) sRGB 0..1 of base-colour texture ``tex_index`` at ``uv`` (n, 2) (facer's v-up),
+    nearest texel, repeat wrapping; None (with a warning, ``stacklevel`` as
+    :func:`warnings.warn` counts it from here) when the image cannot be read."""
     import imageio.v3 as iio
 
     raw = f.raw
@@ -35,7 +37,7 @@ def texture_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> n
     source = textures[tex_index].get("source")
     if source is None or not 0 <= source < len(images):
         warnings.warn(f"{f.path}: textures[{tex_index}] has no image facer reads; the part "
-                      "keeps its colour", GltfWarning, stacklevel=3)
+                      "keeps its colour", GltfWarning, stacklevel=stacklevel)
         return None
     image = images[source]
     try:
@@ -47,14 +49,14 @@ def texture_colors(f: GltfFile, tex_index: int, uv: np.ndarray, where: str) -> n
         if int(np.prod(shape, dtype=np.float64)) > MAX_TEXTURE_VALUES:
             warnings.warn(f"{f.path}: images[{source}] is {'x'.join(map(str, shape))}: more "
                           f"than {MAX_TEXTURE_VALUES} values, not decoded; the part keeps its "
-                          "colour", GltfWarning, stacklevel=3)
+                          "colour", GltfWarning, stacklevel=stacklevel)
             return None
         pixels = np.asarray(iio.imread(data))
     except FormatError:
         raise
     except Exception as err:  # imageio raises assorted types on bad images
         warnings.warn(f"{f.path}: images[{source}] could not be decoded ({err}); the part "
-                      "keeps its colour", GltfWarning, stacklevel=3)
+                      "keeps its colour", GltfWarning, stacklevel=stacklevel)
         return None
     if pixels.ndim == 2:
         pixels = np.repeat(pixels[:, :, None], 3, axis=2)
