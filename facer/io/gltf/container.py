@@ -41,6 +41,8 @@ CHUNK_BIN = 0x004E4942
 ARRAY_BUFFER = 34962
 ELEMENT_ARRAY_BUFFER = 34963
 TRIANGLES, STRIP, FAN = 4, 5, 6
+#: glTF metres per facer centimetre (glTF's unit is the metre, facer's the centimetre).
+METRES_PER_UNIT = 0.01
 
 #: Deepest nesting of JSON arrays and objects accepted (real glTF files nest about 8 deep).
 MAX_DEPTH = 64

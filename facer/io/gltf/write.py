@@ -53,25 +53,24 @@ from __future__ import annotations
 import json
 import math
 import struct
-import warnings
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
 
 from facer.errors import FacerError, UnknownNameError
-from facer.io.gltf.animation import WeightsAnimation, clip_times, sampler_curves
-from facer.io.gltf.extras import EXTRAS_VERSION
+from facer.io.gltf.animation import WeightsAnimation
 from facer.io.gltf.container import (ARRAY_BUFFER, CHUNK_BIN, CHUNK_JSON, COMPONENT_TYPES,
-                                     ELEMENT_ARRAY_BUFFER, GLB_MAGIC, TRIANGLES, GltfWarning)
+                                     ELEMENT_ARRAY_BUFFER, GLB_MAGIC, METRES_PER_UNIT,
+                                     TRIANGLES)
+from facer.io.gltf.extras import EXTRAS_VERSION
+from facer.io.gltf.write_anim import AnimationWriter, quaternions
 
 __all__ = ["write_glb", "write_gltf", "METRES_PER_UNIT", "channel_attribute", "EXTRAS_VERSION"]
 
 PathArg = str | PathLike[str]
-
-#: glTF metres per facer centimetre.
-METRES_PER_UNIT = 0.01
 
 
 def channel_attribute(name: str) -> str:
@@ -135,7 +134,7 @@ class _Builder:
     def sparse(self, n: int, indices: np.ndarray, values: np.ndarray, kind: str,
                bounds: bool = False) -> int:
         """A sparse float accessor of ``n`` elements, zero but at ``indices`` (sorted, >= 1)."""
-        itype = 5121 if n <= 0xFF else 5123 if n <= 0xFFFF else 5125
+        itype = _index_type(n)
         idx = np.ascontiguousarray(indices, dtype=np.dtype(COMPONENT_TYPES[itype]).newbyteorder("<"))
         vals = np.ascontiguousarray(values, dtype="<f4").reshape(len(idx), -1)
         acc = {"componentType": 5126, "count": int(n), "type": kind,
@@ -154,11 +153,18 @@ class _Builder:
 
     def deltas(self, n: int, indices: np.ndarray, values: np.ndarray, kind: str, sparse: bool,
                bounds: bool = False) -> int:
+        """``n`` float deltas, ``values`` (k, ...) at ``indices`` and zero elsewhere, as a
+        sparse or a dense accessor."""
         if sparse:
             return self.sparse(n, indices, values, kind, bounds)
         dense = np.zeros((n,) + values.shape[1:], dtype=np.float32)
         dense[indices] = values
         return self.accessor(dense, kind, 5126, ARRAY_BUFFER, bounds=bounds)
+
+
+def _index_type(n: int) -> int:
+    """The smallest unsigned component type that indexes ``n`` elements."""
+    return 5121 if n <= 0xFF else 5123 if n <= 0xFFFF else 5125
 
 
 def _num(x) -> float | int:
@@ -167,19 +173,6 @@ def _num(x) -> float | int:
 
 def _finite_or_none(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
-
-
-def _quaternions(angles: np.ndarray) -> np.ndarray:
-    """(T, 3) Euler angles (x, y, z), L = Rz Ry Rx -> (T, 4) unit quaternions (x, y, z, w),
-    signs chosen so consecutive keys have a non-negative dot product (no flips)."""
-    from scipy.spatial.transform import Rotation
-
-    q = Rotation.from_euler("ZYX", np.asarray(angles)[:, ::-1]).as_quat()
-    if len(q) > 1:
-        dots = np.einsum("ij,ij->i", q[1:], q[:-1])
-        flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0, -1.0, 1.0))])
-        q = q * flips[:, None]
-    return q
 
 
 def _palette(part: str, given: Mapping | None) -> dict:
@@ -275,6 +268,221 @@ def _moves(shape) -> bool:
     return any(np.abs(v).max() > 0 for v in shape.channels.values())
 
 
+def _vertex_attributes(b: _Builder, character) -> tuple[dict[str, int], dict[str, str]]:
+    """The vertex accessors every primitive shares, {attribute: accessor}: POSITION (n, 3)
+    metres, NORMAL (n, 3), TEXCOORD_0 (n, 2) (v from the top), the channels' application
+    attributes (n,), JOINTS_i / WEIGHTS_i (n, 4); and {channel: attribute name}."""
+    mesh, morphs, skin = character.mesh, character.morphs, character.skin
+    attributes = {
+        "POSITION": b.accessor((mesh.points * METRES_PER_UNIT).astype(np.float32), "VEC3", 5126,
+                               ARRAY_BUFFER, bounds=True),
+        "NORMAL": b.accessor(morphs.base_normals.astype(np.float32), "VEC3", 5126, ARRAY_BUFFER),
+    }
+    if mesh.uv is not None:
+        uv = np.column_stack([mesh.uv[:, 0], 1.0 - mesh.uv[:, 1]]).astype(np.float32)
+        attributes["TEXCOORD_0"] = b.accessor(uv, "VEC2", 5126, ARRAY_BUFFER)
+    channel_attrs = {c: channel_attribute(c) for c in morphs.channel_names}
+    if len(set(channel_attrs.values())) != len(channel_attrs):
+        raise FacerError(f"glTF export: channel names {list(channel_attrs)} give repeated "
+                         "attribute names")
+    for c, cname in enumerate(morphs.channel_names):
+        attributes[channel_attrs[cname]] = b.accessor(
+            morphs.base_channels[:, c].astype(np.float32), "SCALAR", 5126, ARRAY_BUFFER)
+    if skin is not None:
+        attributes.update(_skin_attributes(b, skin, len(character.skeleton)))
+    return attributes, channel_attrs
+
+
+def _skin_attributes(b: _Builder, skin, n_joints: int) -> dict[str, int]:
+    """JOINTS_i / WEIGHTS_i accessors (n, 4) of ``skin``'s influences (n, k), four at a
+    time: unused slots joint 0, weight 0; float32 weights renormalised to sum to one."""
+    idx, w = skin.joint_indices, skin.weights
+    k = idx.shape[1]
+    sets = -(-k // 4)
+    idx = np.pad(idx, ((0, 0), (0, 4 * sets - k)))
+    w = np.pad(w, ((0, 0), (0, 4 * sets - k)))
+    idx = np.where(w > 0, idx, 0)
+    w32 = w.astype(np.float32)
+    w32 /= w32.sum(axis=1, keepdims=True)
+    jtype = 5121 if n_joints <= 0xFF else 5123
+    out = {}
+    for s in range(sets):
+        out[f"JOINTS_{s}"] = b.accessor(idx[:, 4 * s:4 * s + 4], "VEC4", jtype, ARRAY_BUFFER)
+        out[f"WEIGHTS_{s}"] = b.accessor(w32[:, 4 * s:4 * s + 4], "VEC4", 5126, ARRAY_BUFFER)
+    return out
+
+
+@dataclass
+class _Targets:
+    """The glTF targets of the mesh: ``targets`` [{attribute: accessor}]; ``columns``: the
+    activation column of each (:func:`_shape_columns`); ``names`` of each; ``skipped``: the
+    names of the shapes that move nothing (not written)."""
+
+    targets: list[dict] = field(default_factory=list)
+    columns: list[int] = field(default_factory=list)
+    names: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+
+
+def _targets(b: _Builder, morphs, n: int, channel_attrs: dict[str, str],
+             sparse: bool | None) -> _Targets:
+    """Every shape facer blends that moves something, as a glTF target over ``n`` vertices
+    (``sparse``: None decides per shape, sparse when it moves fewer than a third of them)."""
+    out = _Targets()
+    shapes = _shape_columns(morphs)
+    any_normals = any(s.normals is not None and len(s) and np.abs(s.normals).max() > 0
+                      for _, s in shapes)
+    zeros: dict[str, int] = {}  # attribute -> the one accessor of zeros it shares
+    for column, shape in shapes:
+        if not _moves(shape):
+            out.skipped.append(shape.name)
+            continue
+        use_sparse = (3 * len(shape) < n) if sparse is None else sparse
+        out.targets.append(_target(b, shape, n, channel_attrs, use_sparse, any_normals, zeros))
+        out.columns.append(column)
+        out.names.append(shape.name)
+    return out
+
+
+def _target(b: _Builder, shape, n: int, channel_attrs: dict[str, str], use_sparse: bool,
+            any_normals: bool, zeros: dict[str, int]) -> dict[str, int]:
+    """{attribute: accessor} of one target: POSITION deltas (metres), NORMAL deltas, channel
+    deltas, each where the shape changes it; POSITION (and NORMAL when any target has
+    normals) as an accessor of zeros without bytes where it does not."""
+    entry = {}
+    if np.abs(shape.positions).max() > 0:
+        entry["POSITION"] = b.deltas(n, shape.indices, shape.positions * METRES_PER_UNIT,
+                                     "VEC3", use_sparse, bounds=True)
+    else:
+        if "POSITION" not in zeros:
+            zeros["POSITION"] = b.zeros(n, "VEC3", bounds=True)
+        entry["POSITION"] = zeros["POSITION"]
+    if shape.normals is not None and np.abs(shape.normals).max() > 0:
+        entry["NORMAL"] = b.deltas(n, shape.indices, shape.normals, "VEC3", use_sparse)
+    elif any_normals:
+        if "NORMAL" not in zeros:
+            zeros["NORMAL"] = b.zeros(n, "VEC3", bounds=False)
+        entry["NORMAL"] = zeros["NORMAL"]
+    for cname, values in shape.channels.items():
+        if np.abs(values).max() > 0:
+            entry[channel_attrs[cname]] = b.deltas(n, shape.indices, values, "SCALAR",
+                                                   use_sparse)
+    return entry
+
+
+def _export_materials(mesh, materials: Mapping[str, Mapping] | None) -> dict[str, dict]:
+    """{part: material keys}: ``Mesh.materials`` with the export's ``materials`` over them
+    (an unknown part is an error)."""
+    given_materials = dict(mesh.materials)
+    if materials:
+        for part, keys in materials.items():
+            if part not in mesh.parts:
+                raise UnknownNameError("mesh part", [part], mesh.parts, "glTF export materials")
+            given_materials[part] = {**given_materials.get(part, {}), **keys}
+    return given_materials
+
+
+@dataclass
+class _Surfaces:
+    """One primitive per non-empty part with its material, and the textures they use."""
+
+    materials: list[dict] = field(default_factory=list)
+    primitives: list[dict] = field(default_factory=list)
+    textures: list[dict] = field(default_factory=list)
+    images: list[dict] = field(default_factory=list)
+
+
+def _surfaces(b: _Builder, mesh, attributes: dict[str, int], targets: list[dict],
+              given_materials: dict[str, dict]) -> _Surfaces:
+    """A primitive (its triangles as indices, the shared ``attributes`` and ``targets``) and a
+    material (:func:`_palette`, the part's texture embedded) for every non-empty part."""
+    out = _Surfaces()
+    itype = _index_type(mesh.n_vertices)
+    for part, tri_index in mesh.parts.items():
+        tri = mesh.triangles[tri_index]
+        if not len(tri):
+            continue
+        given = given_materials.get(part, {})
+        material = _palette(part, {k: v for k, v in given.items() if k != "texture"})
+        texture = given.get("texture")
+        if texture is not None and mesh.uv is not None:
+            _embed_texture(b, out, part, texture, material)
+        out.materials.append(material)
+        prim = {"attributes": dict(attributes), "mode": TRIANGLES,
+                "material": len(out.materials) - 1,
+                "indices": b.accessor(tri.reshape(-1, 1), "SCALAR", itype,
+                                      ELEMENT_ARRAY_BUFFER)}
+        if targets:
+            prim["targets"] = targets
+        out.primitives.append(prim)
+    return out
+
+
+def _embed_texture(b: _Builder, out: _Surfaces, part: str, texture, material: dict) -> None:
+    """Embed image file ``texture`` (PNG or JPEG) as ``material``'s base-colour texture (its
+    colour factor then white: the image carries the colour)."""
+    data = Path(texture).read_bytes()
+    mime = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else (
+        "image/jpeg" if data[:3] == b"\xff\xd8\xff" else None)
+    if mime is None:
+        raise FacerError(f"material {part!r} texture {texture}: expected a PNG or JPEG image "
+                         "for glTF")
+    out.images.append({"bufferView": b.view(data), "mimeType": mime})
+    out.textures.append({"source": len(out.images) - 1})
+    material["pbrMetallicRoughness"]["baseColorTexture"] = {"index": len(out.textures) - 1}
+    material["pbrMetallicRoughness"]["baseColorFactor"][:3] = [1.0, 1.0, 1.0]
+
+
+@dataclass
+class _Nodes:
+    """The scene's nodes: the mesh node (0), then one per joint from ``first_joint``;
+    ``roots``: the scene's root nodes; ``skins``: the skin (none without a skeleton);
+    ``rest_angles``: (J, 3) the joints' rest angles, or None."""
+
+    nodes: list[dict]
+    roots: list[int]
+    skins: list[dict]
+    first_joint: int
+    rest_angles: np.ndarray | None
+
+
+def _nodes_and_skin(b: _Builder, character, rest_values: np.ndarray) -> _Nodes:
+    """The mesh node, and for a skeleton one node per joint at its rest pose (translation:
+    the offset plus the translation DOFs' defaults, metres; rotation: a quaternion) with the
+    skin (inverse binds in metres); ``rest_values``: (1, D) the rig's rest DOF values."""
+    skeleton, skin, rig = character.skeleton, character.skin, character.rig
+    nodes = [{"name": character.name, "mesh": 0}]
+    out = _Nodes(nodes, [0], [], len(nodes), None)
+    if skeleton is None:
+        return out
+    rest_angles = rig.joint_angles(rest_values, skeleton.names, base=skeleton.pose)[0]
+    out.rest_angles = rest_angles
+    rest_q = quaternions(rest_angles)
+    rest_moves = rig.joint_translations(rest_values, skeleton.names)
+    rest_at = skeleton.offsets + (0.0 if rest_moves is None else rest_moves[0])
+    first = out.first_joint
+    for j, name in enumerate(skeleton.names):
+        node = {"name": name}
+        if np.any(rest_at[j]):   # the offset plus the translation DOFs' defaults
+            node["translation"] = [float(x) for x in rest_at[j] * METRES_PER_UNIT]
+        if np.any(rest_angles[j]):
+            node["rotation"] = [float(x) for x in rest_q[j]]
+        nodes.append(node)
+    for j, p in enumerate(skeleton.parents):
+        if p < 0:
+            out.roots.append(first + j)
+        else:
+            nodes[first + p].setdefault("children", []).append(first + j)
+    ibm = skin.inverse_binds.copy()
+    ibm[:, :3, 3] *= METRES_PER_UNIT
+    ibm_acc = b.accessor(ibm.transpose(0, 2, 1).reshape(len(ibm), 16).astype(np.float32),
+                         "MAT4", 5126)
+    out.skins.append({"joints": list(range(first, first + len(skeleton))),
+                      "inverseBindMatrices": ibm_acc, "skeleton": first, "name": "skeleton"})
+    nodes[0]["skin"] = 0
+    return out
+
+
 def write_glb(path: PathArg, character, animations: Iterable = (), *, fps: float | None = None,
               sparse: bool | None = None, materials: Mapping[str, Mapping] | None = None,
               progress: Callable[[int], None] | None = None) -> dict:
@@ -293,269 +501,64 @@ def write_glb(path: PathArg, character, animations: Iterable = (), *, fps: float
     Returns a summary: ``{"targets", "skipped_targets", "animations": [{name, frames,
     channels}], "bytes"}``. Written atomically.
     """
-    from facer import __version__
-    from facer.channel import Channel
-    from facer.clip import Clip
-
     path = Path(path)
     if isinstance(animations, Mapping):
         animations = [WeightsAnimation(k, dict(v)) for k, v in animations.items()]
-    suffix = path.suffix.lower()
-    if suffix not in (".glb", ".gltf"):
+    if path.suffix.lower() not in (".glb", ".gltf"):
         raise FacerError(f"glTF output {path}: expected a name ending in .glb or .gltf, got "
                          f"{path.suffix or 'no suffix'!r}")
-    mesh = character.mesh
-    morphs = character.morphs
-    skeleton, skin = character.skeleton, character.skin
-    unit = METRES_PER_UNIT
-    n = mesh.n_vertices
+    mesh, morphs = character.mesh, character.morphs
     b = _Builder()
-
-    # -- vertices ---------------------------------------------------------------------------
-    attributes = {
-        "POSITION": b.accessor((mesh.points * unit).astype(np.float32), "VEC3", 5126,
-                               ARRAY_BUFFER, bounds=True),
-        "NORMAL": b.accessor(morphs.base_normals.astype(np.float32), "VEC3", 5126, ARRAY_BUFFER),
-    }
-    if mesh.uv is not None:
-        uv = np.column_stack([mesh.uv[:, 0], 1.0 - mesh.uv[:, 1]]).astype(np.float32)
-        attributes["TEXCOORD_0"] = b.accessor(uv, "VEC2", 5126, ARRAY_BUFFER)
-    channel_attrs = {c: channel_attribute(c) for c in morphs.channel_names}
-    if len(set(channel_attrs.values())) != len(channel_attrs):
-        raise FacerError(f"glTF export: channel names {list(channel_attrs)} give repeated "
-                         "attribute names")
-    for c, cname in enumerate(morphs.channel_names):
-        attributes[channel_attrs[cname]] = b.accessor(
-            morphs.base_channels[:, c].astype(np.float32), "SCALAR", 5126, ARRAY_BUFFER)
-    if skin is not None:
-        idx, w = skin.joint_indices, skin.weights
-        k = idx.shape[1]
-        sets = -(-k // 4)
-        idx = np.pad(idx, ((0, 0), (0, 4 * sets - k)))
-        w = np.pad(w, ((0, 0), (0, 4 * sets - k)))
-        idx = np.where(w > 0, idx, 0)
-        w32 = w.astype(np.float32)
-        w32 /= w32.sum(axis=1, keepdims=True)
-        jtype = 5121 if len(skeleton) <= 0xFF else 5123
-        for s in range(sets):
-            attributes[f"JOINTS_{s}"] = b.accessor(idx[:, 4 * s:4 * s + 4], "VEC4", jtype,
-                                                   ARRAY_BUFFER)
-            attributes[f"WEIGHTS_{s}"] = b.accessor(w32[:, 4 * s:4 * s + 4], "VEC4", 5126,
-                                                    ARRAY_BUFFER)
-
-    # -- targets ----------------------------------------------------------------------------
-    written: list[int] = []
-    target_names: list[str] = []
-    skipped: list[str] = []
-    gl_targets: list[dict] = []
-    shapes = _shape_columns(morphs)
-    any_normals = any(s.normals is not None and len(s) and np.abs(s.normals).max() > 0
-                      for _, s in shapes)
-    zero_pos = zero_nrm = None
-    for column, shape in shapes:
-        if not _moves(shape):
-            skipped.append(shape.name)
-            continue
-        use_sparse = (3 * len(shape) < n) if sparse is None else sparse
-        entry = {}
-        if np.abs(shape.positions).max() > 0:
-            entry["POSITION"] = b.deltas(n, shape.indices, shape.positions * unit, "VEC3",
-                                         use_sparse, bounds=True)
-        else:
-            if zero_pos is None:
-                zero_pos = b.zeros(n, "VEC3", bounds=True)
-            entry["POSITION"] = zero_pos
-        if shape.normals is not None and np.abs(shape.normals).max() > 0:
-            entry["NORMAL"] = b.deltas(n, shape.indices, shape.normals, "VEC3", use_sparse)
-        elif any_normals:
-            if zero_nrm is None:
-                zero_nrm = b.zeros(n, "VEC3", bounds=False)
-            entry["NORMAL"] = zero_nrm
-        for cname, values in shape.channels.items():
-            if np.abs(values).max() > 0:
-                entry[channel_attrs[cname]] = b.deltas(n, shape.indices, values, "SCALAR",
-                                                       use_sparse)
-        gl_targets.append(entry)
-        written.append(column)
-        target_names.append(shape.name)
-
-    # -- materials and primitives -------------------------------------------------------------
-    given_materials = dict(mesh.materials)
-    if materials:
-        for part, keys in materials.items():
-            if part not in mesh.parts:
-                raise UnknownNameError("mesh part", [part], mesh.parts, "glTF export materials")
-            given_materials[part] = {**given_materials.get(part, {}), **keys}
-    itype = 5121 if n <= 0xFF else 5123 if n <= 0xFFFF else 5125
-    gl_materials, primitives, textures, images = [], [], [], []
-    for part, tri_index in mesh.parts.items():
-        tri = mesh.triangles[tri_index]
-        if not len(tri):
-            continue
-        given = given_materials.get(part, {})
-        material = _palette(part, {k: v for k, v in given.items() if k != "texture"})
-        texture = given.get("texture")
-        if texture is not None and mesh.uv is not None:
-            data = Path(texture).read_bytes()
-            mime = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else (
-                "image/jpeg" if data[:3] == b"\xff\xd8\xff" else None)
-            if mime is None:
-                raise FacerError(f"material {part!r} texture {texture}: expected a PNG or JPEG "
-                                 "image for glTF")
-            images.append({"bufferView": b.view(data), "mimeType": mime})
-            textures.append({"source": len(images) - 1})
-            material["pbrMetallicRoughness"]["baseColorTexture"] = {"index": len(textures) - 1}
-            material["pbrMetallicRoughness"]["baseColorFactor"][:3] = [1.0, 1.0, 1.0]
-        gl_materials.append(material)
-        prim = {"attributes": dict(attributes), "mode": TRIANGLES,
-                "material": len(gl_materials) - 1,
-                "indices": b.accessor(tri.reshape(-1, 1), "SCALAR", itype,
-                                      ELEMENT_ARRAY_BUFFER)}
-        if gl_targets:
-            prim["targets"] = gl_targets
-        primitives.append(prim)
-
-    # -- nodes, skin ---------------------------------------------------------------------------
+    attributes, channel_attrs = _vertex_attributes(b, character)
+    targets = _targets(b, morphs, mesh.n_vertices, channel_attrs, sparse)
+    surfaces = _surfaces(b, mesh, attributes, targets.targets,
+                         _export_materials(mesh, materials))
     rest_values = character.pose_values()
     rest_act = morphs.activations(character.rig.morph_weights(rest_values, morphs.names))
-    gl_mesh = {"name": character.name, "primitives": primitives}
-    if gl_targets:
-        gl_mesh["weights"] = [float(x) for x in rest_act[0, written]]
-        gl_mesh["extras"] = {"targetNames": target_names}
-    nodes = [{"name": character.name, "mesh": 0}]
-    scene_nodes = [0]
-    skins = []
-    if skeleton is not None:
-        rest_angles = character.rig.joint_angles(rest_values, skeleton.names,
-                                                 base=skeleton.pose)[0]
-        rest_q = _quaternions(rest_angles)
-        rest_moves = character.rig.joint_translations(rest_values, skeleton.names)
-        rest_at = skeleton.offsets + (0.0 if rest_moves is None else rest_moves[0])
-        first = len(nodes)
-        for j, name in enumerate(skeleton.names):
-            node = {"name": name}
-            if np.any(rest_at[j]):   # the offset plus the translation DOFs' defaults
-                node["translation"] = [float(x) for x in rest_at[j] * unit]
-            if np.any(rest_angles[j]):
-                node["rotation"] = [float(x) for x in rest_q[j]]
-            nodes.append(node)
-        for j, p in enumerate(skeleton.parents):
-            if p < 0:
-                scene_nodes.append(first + j)
-            else:
-                nodes[first + p].setdefault("children", []).append(first + j)
-        ibm = skin.inverse_binds.copy()
-        ibm[:, :3, 3] *= unit
-        ibm_acc = b.accessor(ibm.transpose(0, 2, 1).reshape(len(ibm), 16).astype(np.float32),
-                             "MAT4", 5126)
-        skins.append({"joints": list(range(first, first + len(skeleton))),
-                      "inverseBindMatrices": ibm_acc, "skeleton": first, "name": "skeleton"})
-        nodes[0]["skin"] = 0
-
-    # -- animations ----------------------------------------------------------------------------
-    has_shapes = bool(morphs.inbetweens or morphs.combinations)
-    gl_anims, summary = [], []
-    done = 0
+    gl_mesh = {"name": character.name, "primitives": surfaces.primitives}
+    if targets.targets:
+        gl_mesh["weights"] = [float(x) for x in rest_act[0, targets.columns]]
+        gl_mesh["extras"] = {"targetNames": targets.names}
+    nodes = _nodes_and_skin(b, character, rest_values)
+    anims = AnimationWriter(b, character, targets.columns, rest_act, nodes.rest_angles,
+                            nodes.first_joint, fps, progress, path)
     for anim in animations:
-        if isinstance(anim, Mapping):
-            raise FacerError("glTF export: pass animations as a list (clips or "
-                             "WeightsAnimation), or a mapping of name -> channels as the whole "
-                             "argument")
-        exact = (isinstance(anim, WeightsAnimation) and not has_shapes
-                 and all(k in morphs.names for k in anim.channels))
-        if isinstance(anim, WeightsAnimation) and not exact:
-            unknown = [k for k in anim.channels if k not in character.dofs]
-            if unknown:
-                raise UnknownNameError("morph target", unknown, character.dofs.names,
-                                       f"animation {anim.name!r}")
-            anim = anim.to_clip(fps or 30.0)
-        if exact:
-            if not written:
-                continue
-            rest = dict(zip(morphs.names, rest_act[0]))
-            chans = [anim.channels.get(morphs.names[c]) or
-                     Channel((), default=float(rest[morphs.names[c]]), name=morphs.names[c])
-                     for c in written]
-            interp, times, output = sampler_curves(chans, fps or 60.0, anim.name)
-            inp = b.accessor(times.astype(np.float32).reshape(-1, 1), "SCALAR", 5126, bounds=True)
-            out = b.accessor(output.astype(np.float32).reshape(-1, 1), "SCALAR", 5126)
-            gl_anims.append({"name": anim.name,
-                             "samplers": [{"input": inp, "output": out, "interpolation": interp}],
-                             "channels": [{"sampler": 0, "target": {"node": 0,
-                                                                    "path": "weights"}}]})
-            summary.append({"name": anim.name, "frames": int(len(times)), "channels": 1})
-            continue
-        if not isinstance(anim, Clip):
-            raise FacerError(f"glTF export: expected clips or WeightsAnimation objects, got "
-                             f"{type(anim).__name__}")
-        times = clip_times(anim, fps)
-        pose = anim.evaluate(times, character)
-        resolved = character.pose_values(pose)
-        samplers, channels = [], []
-        inp = b.accessor(times.astype(np.float32).reshape(-1, 1), "SCALAR", 5126, bounds=True)
-        if written:
-            act = morphs.activations(character.rig.morph_weights(resolved, morphs.names))
-            out = b.accessor(act[:, written].astype(np.float32).reshape(-1, 1), "SCALAR", 5126)
-            samplers.append({"input": inp, "output": out, "interpolation": "LINEAR"})
-            channels.append({"sampler": 0, "target": {"node": 0, "path": "weights"}})
-        if skeleton is not None:
-            angles = character.rig.joint_angles(resolved, skeleton.names, base=skeleton.pose)
-            moves = character.rig.joint_translations(resolved, skeleton.names)
-            for j in range(len(skeleton)):
-                if not np.array_equal(angles[:, j],
-                                      np.broadcast_to(rest_angles[j], angles[:, j].shape)):
-                    q = _quaternions(angles[:, j]).astype(np.float32)
-                    q /= np.linalg.norm(q, axis=1, keepdims=True)
-                    out = b.accessor(q, "VEC4", 5126)
-                    samplers.append({"input": inp, "output": out, "interpolation": "LINEAR"})
-                    channels.append({"sampler": len(samplers) - 1,
-                                     "target": {"node": first + j, "path": "rotation"}})
-                if moves is not None and np.any(moves[:, j]):
-                    # the node's translation: the joint offset plus the translation DOFs
-                    v = ((skeleton.offsets[j] + moves[:, j]) * unit).astype(np.float32)
-                    out = b.accessor(v, "VEC3", 5126)
-                    samplers.append({"input": inp, "output": out, "interpolation": "LINEAR"})
-                    channels.append({"sampler": len(samplers) - 1,
-                                     "target": {"node": first + j, "path": "translation"}})
-        done += len(times)
-        if progress is not None:
-            progress(done)
-        name = anim.name or f"clip{len(gl_anims)}"
-        if channels:
-            gl_anims.append({"name": name, "samplers": samplers, "channels": channels})
-        else:
-            b.accessors.pop()  # the unused input
-            b.views.pop()
-            warnings.warn(f"{path}: clip {name!r} moves nothing on this face; no animation "
-                          "written", GltfWarning, stacklevel=2)
-        summary.append({"name": name, "frames": int(len(times)), "channels": len(channels)})
+        anims.add(anim)
+    doc = _document(b, character, nodes, gl_mesh, surfaces, anims.animations, channel_attrs)
+    size = _save(path, doc, bytes(b.blob))
+    return {"targets": targets.names, "skipped_targets": targets.skipped,
+            "animations": anims.summary, "bytes": size}
 
-    # -- document -----------------------------------------------------------------------------
+
+def _document(b: _Builder, character, nodes: _Nodes, gl_mesh: dict, surfaces: _Surfaces,
+              animations: list[dict], channel_attrs: dict[str, str]) -> dict:
+    """The glTF JSON document (the buffer padded to 4 bytes; no buffer when it is empty),
+    facer's rig in ``extras.facer``."""
+    from facer import __version__
+
     b.blob += b"\0" * (-len(b.blob) % 4)
     doc: dict = {
         "asset": {"version": "2.0", "generator": f"facer {__version__}"},
         "scene": 0,
-        "scenes": [{"name": character.name, "nodes": scene_nodes}],
-        "nodes": nodes,
+        "scenes": [{"name": character.name, "nodes": nodes.roots}],
+        "nodes": nodes.nodes,
         "meshes": [gl_mesh],
-        "materials": gl_materials,
+        "materials": surfaces.materials,
         "accessors": b.accessors,
         "bufferViews": b.views,
         "buffers": [{"byteLength": len(b.blob)}],
         "extras": {"facer": _rig_extras(character, channel_attrs)},
     }
-    if skins:
-        doc["skins"] = skins
-    if gl_anims:
-        doc["animations"] = gl_anims
-    if images:
-        doc["images"] = images
-        doc["textures"] = textures
+    if nodes.skins:
+        doc["skins"] = nodes.skins
+    if animations:
+        doc["animations"] = animations
+    if surfaces.images:
+        doc["images"] = surfaces.images
+        doc["textures"] = surfaces.textures
     if not b.blob:
         del doc["buffers"]
-    size = _save(path, doc, bytes(b.blob))
-    return {"targets": target_names, "skipped_targets": skipped, "animations": summary,
-            "bytes": size}
+    return doc
 
 
 def write_gltf(path: PathArg, character, animations: Iterable = (), **kw) -> dict:
