@@ -65,7 +65,7 @@ from facer.io.gltf.animation import WeightsAnimation
 from facer.io.gltf.container import (ARRAY_BUFFER, CHUNK_BIN, CHUNK_JSON, COMPONENT_TYPES,
                                      ELEMENT_ARRAY_BUFFER, GLB_MAGIC, METRES_PER_UNIT,
                                      TRIANGLES)
-from facer.io.gltf.extras import EXTRAS_VERSION
+from facer.io.gltf.extras import EXTRAS_VERSION, rig_extras
 from facer.io.gltf.write_anim import AnimationWriter, quaternions
 
 __all__ = ["write_glb", "write_gltf", "METRES_PER_UNIT", "channel_attribute", "EXTRAS_VERSION"]
@@ -171,10 +171,6 @@ def _num(x) -> float | int:
     return int(x) if isinstance(x, (np.integer, int)) else float(x)
 
 
-def _finite_or_none(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
-
-
 def _palette(part: str, given: Mapping | None) -> dict:
     """glTF material of ``part``: the colour, roughness and opacity facer renders it with."""
     from facer.render.shading import material_for
@@ -187,68 +183,6 @@ def _palette(part: str, given: Mapping | None) -> dict:
     if mat.opacity < 1.0:
         out["alphaMode"] = "BLEND"
     return out
-
-
-_DROP = object()
-
-
-def _json_safe(value):
-    """Material settings that JSON can carry (paths as strings, arrays dropped)."""
-    if isinstance(value, (str, bool, int, float)) or value is None:
-        return value if not isinstance(value, float) or math.isfinite(value) else None
-    if isinstance(value, (list, tuple)):
-        items = [_json_safe(v) for v in value]
-        return items if all(i is not _DROP for i in items) else _DROP
-    if isinstance(value, PathLike):
-        return str(value)
-    return _DROP
-
-
-def _rig_extras(character, channel_attrs: dict[str, str]) -> dict:
-    from facer import __version__
-
-    mesh = character.mesh
-    morphs = character.morphs
-    extras: dict = {
-        "version": EXTRAS_VERSION,
-        "generator": f"facer {__version__}",
-        "unit": "metre",
-        "name": character.name,
-        "rig": character.rig.to_dict(),
-        "targets": list(morphs.names),
-        "inbetweens": [{"target": ib.target, "weight": float(ib.weight), "shape": ib.shape.name}
-                       for ib in morphs.inbetweens],
-        "combinations": [{"name": c.name, "drivers": list(c.drivers), "mode": c.mode}
-                         for c in morphs.combinations],
-        "channels": channel_attrs,
-        "parts": list(mesh.parts),
-        "landmarks": {k: int(v) for k, v in character.landmarks.items()},
-    }
-    materials = {}
-    for part, given in mesh.materials.items():
-        clean = {k: _json_safe(v) for k, v in given.items()}
-        clean = {k: v for k, v in clean.items() if v is not _DROP}
-        if clean:
-            materials[part] = clean
-    if materials:
-        extras["materials"] = materials
-    if character.au_map is not None:
-        au = character.au_map
-        extras["au_map"] = {"name": au.name, "description": au.description,
-                            "entries": {k: dict(v) for k, v in au.entries.items()}}
-    identity = getattr(character, "identity", None)
-    if identity is not None:  # who the built-in face is (facer.identity)
-        extras["identity"] = {"name": identity.name, "values": dict(identity.values)}
-    if character.skeleton is not None:
-        sk = character.skeleton
-        def ranges(limits):
-            return [[_finite_or_none(a), _finite_or_none(b)] for a, b in limits]
-
-        extras["joints"] = [{"name": n, "limits": ranges(sk.limits[j]),
-                             "translation_limits": ranges(sk.translation_limits[j]),
-                             "offset": [float(x) for x in sk.offsets[j]]}
-                            for j, n in enumerate(sk.names)]
-    return extras
 
 
 def _shape_columns(morphs) -> list[tuple[int, object]]:
@@ -547,7 +481,7 @@ def _document(b: _Builder, character, nodes: _Nodes, gl_mesh: dict, surfaces: _S
         "accessors": b.accessors,
         "bufferViews": b.views,
         "buffers": [{"byteLength": len(b.blob)}],
-        "extras": {"facer": _rig_extras(character, channel_attrs)},
+        "extras": {"facer": rig_extras(character, channel_attrs)},
     }
     if nodes.skins:
         doc["skins"] = nodes.skins
