@@ -22,7 +22,7 @@ from facer.io.gltf.container import FAN, STRIP, TRIANGLES, GltfFile, GltfWarning
 from facer.io.gltf.scene import Placement, place_instance
 from facer.io.gltf.textures import texture_colors
 
-__all__ = ["MeshMerge", "Merged"]
+__all__ = ["MeshMerge"]
 
 #: warnings.warn stacklevel of a warning in :meth:`MeshMerge.add_instance`'s own body that
 #: points at the caller of :func:`facer.io.gltf.read.read_gltf`
@@ -65,26 +65,6 @@ class _Vertices:
     normals: np.ndarray | None
     uv: np.ndarray | None
     normal_scale: np.ndarray | None
-
-
-@dataclass(frozen=True)
-class Merged:
-    """The scene's meshes as one: points, normals (n, 3) float64; uv (n, 2) or None;
-    triangles (m, 3) int64; parts {part: (m_p,) triangle indices}; materials {part: entry};
-    vertex_colors (n, 3) sRGB from textures (NaN where none) or None; channels {name: (n,)};
-    targets: sparse :class:`~facer.morph.MorphTarget` objects; default_weights (M,) float64,
-    in target order."""
-
-    points: np.ndarray
-    normals: np.ndarray
-    uv: np.ndarray | None
-    triangles: np.ndarray
-    parts: dict[str, np.ndarray]
-    materials: dict[str, dict]
-    vertex_colors: np.ndarray | None
-    channels: dict[str, np.ndarray]
-    targets: tuple
-    default_weights: np.ndarray
 
 
 class MeshMerge:
@@ -393,9 +373,12 @@ class MeshMerge:
                                                   np.column_stack([vid, rgb])])
 
     # -- the merged mesh ---------------------------------------------------------------------
-    def finish(self, tol: float) -> Merged:
-        """The merged mesh; normals the file does not give are computed from the faces;
-        target deltas at or below ``tol`` are left out of the sparse targets."""
+    def finish(self, tol: float) -> dict:
+        """The merged mesh as the :class:`~facer.io.gltf.read.GltfFace` fields it gives:
+        points, normals (n, 3) (normals the file does not give computed from the faces), uv
+        (n, 2) or None, triangles (m, 3), parts, materials, targets (target deltas at or below
+        ``tol`` left out), default_weights (M,), channels {name: (n,)}, vertex_colors (n, 3)
+        or None."""
         from facer.io.obj import vertex_normals
 
         if not self.points:
@@ -431,8 +414,10 @@ class MeshMerge:
             channels[cname] = v
         targets = self._sparse_targets(total, tol, channels)
         weights = np.array([self.defaults.get(t.name, 0.0) for t in targets])
-        return Merged(points, normals, uv, tris, parts, self.materials, vertex_colors,
-                      channels, tuple(targets), weights)
+        return {"points": points, "normals": normals, "uv": uv, "triangles": tris,
+                "parts": parts, "materials": self.materials, "targets": tuple(targets),
+                "default_weights": weights, "channels": channels,
+                "vertex_colors": vertex_colors}
 
     def _sparse_targets(self, total: int, tol: float, channels: dict) -> list:
         """The targets as sparse :class:`~facer.morph.MorphTarget` objects over the merged

@@ -231,16 +231,14 @@ def read_gltf(path: PathArg, tol: float = 0.0) -> GltfFace:
     merge = MeshMerge(f, scene, rig, skin_ok, mesh_names, extras, unused)
     for node_index in instances:
         merge.add_instance(node_index)
-    mesh = merge.finish(tol)
+    mesh = merge.finish(tol)  # GltfFace fields
     # the skeleton before the animations: a facer file's translation keys are read against
     # the rest translations _skeleton_and_skin sets
     skeleton, skin = _skeleton_and_skin(rig, extras, merge.influences)
     animations = read_animations(f, mesh_names, instances, rig, extras, unused)
     name = (f.doc.scenes[default_scene(f)].name or "") if f.doc.scenes else ""
-    return GltfFace(mesh.points, mesh.normals, mesh.uv, mesh.triangles, mesh.parts,
-                    mesh.materials, mesh.targets, mesh.default_weights, tuple(animations),
-                    name or f.path.stem, tuple(unused), skeleton, skin, mesh.channels, extras,
-                    mesh.vertex_colors)
+    return GltfFace(**mesh, animations=tuple(animations), name=name or f.path.stem,
+                    skipped=tuple(unused), skeleton=skeleton, skin=skin, extras=extras)
 
 
 def read_gltf_animations(path: PathArg) -> tuple[WeightsAnimation, ...]:
