@@ -41,7 +41,7 @@
 * **the rig** travels in the document's ``extras.facer``: DOFs with ranges and defaults,
   groups, expressions and bindings (:meth:`Rig.to_dict <facer.rig.Rig.to_dict>`), the AU map,
   landmarks, the part and channel names, which targets are in-betweens and correctives, and
-  the joints' limits, so :func:`facer.io.gltf.read.load_gltf` rebuilds the same character.
+  the joints' limits, so :func:`facer.io.gltf.load.load_gltf` rebuilds the same character.
 
 The output follows the specification's rules the Khronos validator checks (POSITION min/max,
 4-byte aligned views, the smallest index type, animation inputs with min/max, weights summing
