@@ -257,6 +257,16 @@ def test_animation_step_linear_cubicspline(tmp_path):
     np.testing.assert_allclose(ch.evaluate([-1.0, 2.0]), [0, 1])  # glTF holds the ends
 
 
+def test_keys_facer_cannot_play_are_a_located_format_error(tmp_path):
+    # an out-tangent of 3.5e30 per second: beyond what a facer channel takes
+    out = [0, 0, 2, 0, 1, 3.5e30]
+    with pytest.raises(FormatError) as err:
+        read_gltf(write(tmp_path, sampler_doc("CUBICSPLINE", [0, 1], out, n_targets=1)))
+    message = str(err.value)
+    assert "face.glb" in message and "animations[0].channels[0]" in message, message
+    assert "target 'mouthSmileLeft'" in message and "slope of magnitude" in message, message
+
+
 def test_gltf_json_with_data_uri_and_external_bin(tmp_path):
     doc = Doc()
     d = doc.acc(np.array([[0, 0, 1]] * 4, np.float32), "VEC3", bounds=True)

@@ -135,8 +135,6 @@ class _AnimationReader:
     def _weights(self, where: str, ch, node: int, node_name: str) -> None:
         """Morph weights (K, M) of the mesh node ``node``: one channel per target (the first
         node's curve where several animate the same target; derived targets left out)."""
-        from facer.channel import Channel
-
         doc = self.f.doc
         if node not in self.placed or doc.nodes[node].mesh is None:
             self.notes.append(f"{where}: weights of node {node_name!r}, which has no mesh in "
@@ -155,8 +153,7 @@ class _AnimationReader:
             else:
                 rule = "step" if interp == "STEP" else "linear"
                 curve = (vals[:, j], rule, rule)
-            channel = Channel.from_arrays(times, curve[0], curve[1], curve[2], "constant",
-                                          name=name)
+            channel = self._curve(where, f"target {name!r}", name, times, *curve)
             if name in self.channels:
                 old = self.channels[name]
                 if not (len(old) == len(channel) and np.allclose(old.times, channel.times)
@@ -189,7 +186,7 @@ class _AnimationReader:
             self.notes.append(f"{where}: CUBICSPLINE rotation tangents (keys kept, linear "
                               "between them)")
         rule = "step" if interp == "STEP" else "linear"
-        self._joint_channels(j, ("rx", "ry", "rz"), times, angles, rule, rule)
+        self._joint_channels(where, j, ("rx", "ry", "rz"), times, angles, rule, rule)
 
     def _translation(self, where: str, ch, j: int) -> None:
         """Translation keys (K, 3) of joint ``j``'s node as its translation DOFs
@@ -199,20 +196,31 @@ class _AnimationReader:
         a_map = rig.tmap[j]
         moved = (vals - rig.rest_v[j]) @ a_map.T          # (K, 3) centimetres
         if interp == "CUBICSPLINE":                       # tangents: per second
-            self._joint_channels(j, ("tx", "ty", "tz"), times, moved, t_in @ a_map.T,
+            self._joint_channels(where, j, ("tx", "ty", "tz"), times, moved, t_in @ a_map.T,
                                  t_out @ a_map.T)
         else:
             rule = "step" if interp == "STEP" else "linear"
-            self._joint_channels(j, ("tx", "ty", "tz"), times, moved, rule, rule)
+            self._joint_channels(where, j, ("tx", "ty", "tz"), times, moved, rule, rule)
 
-    def _joint_channels(self, j: int, axes, times, values, slopes_in, slopes_out) -> None:
+    def _joint_channels(self, where: str, j: int, axes, times, values, slopes_in,
+                        slopes_out) -> None:
         """Channels ``<joint>.<axis>`` of (K, 3) ``values``; slopes: a rule ("step",
         "linear") or (K, 3) tangents."""
-        from facer.channel import Channel
-
         for a, axis in enumerate(axes):
             dof = f"{self.rig.names[j]}.{axis}"
             s_in = slopes_in if isinstance(slopes_in, str) else slopes_in[:, a]
             s_out = slopes_out if isinstance(slopes_out, str) else slopes_out[:, a]
-            self.channels[dof] = Channel.from_arrays(times, values[:, a], s_in, s_out,
-                                                     "constant", name=dof)
+            self.channels[dof] = self._curve(where, f"joint DOF {dof!r}", dof, times,
+                                             values[:, a], s_in, s_out)
+
+    def _curve(self, where: str, what: str, name: str, times, values, slopes_in, slopes_out):
+        """A :class:`~facer.channel.Channel` of (K,) keys; keys it refuses (a value or slope
+        beyond its limits, say) are a FormatError at ``where``."""
+        from facer.channel import Channel, ChannelKeyError
+
+        try:
+            return Channel.from_arrays(times, values, slopes_in, slopes_out, "constant",
+                                       name=name)
+        except ChannelKeyError as err:
+            raise self.f.error(f"{where}: {what}: expected keys facer can play, got {err}") \
+                from None
