@@ -72,13 +72,13 @@ class GltfFace:
         return tuple(t.name for t in self.targets)
 
 
-
 def _facer_extras(f: GltfFile, unused: list[str]) -> dict | None:
     """The document's ``extras.facer`` block when it is version 1 (checked against
     :data:`~facer.io.gltf.extras.EXTRAS`), else None (another version is noted in ``unused``)."""
     raw = f.raw
     extras = raw.get("extras", {}).get("facer") if isinstance(raw.get("extras"), dict) else None
-    if extras is not None and (not isinstance(extras, dict) or extras.get("version") != EXTRAS_VERSION):
+    if extras is not None and (not isinstance(extras, dict)
+                               or extras.get("version") != EXTRAS_VERSION):
         unused.append("extras.facer: expected version 1 of facer's rig data, got "
                       f"{extras.get('version') if isinstance(extras, dict) else extras!r}; "
                       "the rig is rebuilt from the file alone")

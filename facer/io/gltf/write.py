@@ -193,6 +193,7 @@ def _shape_columns(morphs) -> list[tuple[int, object]]:
 
 
 def _moves(shape) -> bool:
+    """Whether ``shape`` changes a position, a normal or a channel anywhere."""
     if not len(shape):
         return False
     if np.abs(shape.positions).max() > 0:
