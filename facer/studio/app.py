@@ -246,8 +246,13 @@ class Studio:
             self._sync_aus()
             self._touch()
 
+        # the buttons send the fields as the page shows them, so a click that overtakes the
+        # fields' own updates (a busy server) still acts on what the user typed
         @ctrl.trigger("save_preset")
-        def _save():
+        def _save(*fields):
+            if fields:
+                (state.preset_name, state.valence, state.arousal, state.preset_source,
+                 state.preset_description) = fields
             state.preset_message = ""
             try:
                 at = (_number(state.valence, "valence"), _number(state.arousal, "arousal"))
@@ -263,7 +268,9 @@ class Studio:
             state.plane_points = m.plane_points()
 
         @ctrl.trigger("open_clip")
-        def _open():
+        def _open(*path):
+            if path:
+                state.clip_path = path[0]
             self._open_clip(state.clip_path or "")
 
         @state.change("animation")
@@ -290,7 +297,9 @@ class Studio:
             self._play_task = asyncio.get_event_loop().create_task(self._play())
 
         @ctrl.trigger("render_video")
-        def _video():
+        def _video(*path):
+            if path:
+                state.video_path = path[0]
             self._start_video()
 
         ctrl.on_client_connected.add(self._touch)

@@ -211,7 +211,9 @@ def _preset_card(html, v3) -> None:
                       hide_details=True, classes="mt-2")
         v3.VTextField(label="description", v_model=("preset_description", ""),
                       density="compact", hide_details=True, classes="mt-2")
-        v3.VBtn("save preset", click="trigger('save_preset')", classes="mt-2", color="primary",
+        v3.VBtn("save preset",
+                click=("trigger('save_preset', [preset_name, valence, arousal, preset_source, "
+                       "preset_description])"), classes="mt-2", color="primary",
                 variant="tonal")
         html.Pre("{{ preset_error }}", v_show="preset_error", classes="text-error mt-1",
                  style="white-space: pre-wrap; font-size: 12px",
@@ -227,7 +229,7 @@ def _clip_card(html, v3, model: StudioModel) -> None:
         with html.Div(classes="d-flex align-center", style="gap: 8px"):
             v3.VTextField(label="clip file", v_model=("clip_path", ""), density="compact",
                           hide_details=True, placeholder="clips/smile.toml")
-            v3.VBtn("open clip", click="trigger('open_clip')", variant="tonal")
+            v3.VBtn("open clip", click="trigger('open_clip', [clip_path])", variant="tonal")
         if model.animations:
             v3.VSelect(label="face animation", items=("animation_names", []),
                        v_model=("animation", None), density="compact", hide_details=True,
@@ -249,7 +251,7 @@ def _clip_card(html, v3, model: StudioModel) -> None:
             with html.Div(classes="d-flex align-center mt-2", style="gap: 8px"):
                 v3.VTextField(label="video file", v_model=("video_path", ""), density="compact",
                               hide_details=True)
-                v3.VBtn("render video", click="trigger('render_video')", variant="tonal",
+                v3.VBtn("render video", click="trigger('render_video', [video_path])", variant="tonal",
                         disabled=("video_busy",))
             v3.VProgressLinear(model_value=("video_progress", 0), height=6, classes="mt-2",
                                raw_attrs=['aria-label="video progress"'])

@@ -336,6 +336,20 @@ def test_save_preset_writes_a_file_preset_validate_accepts(page, workdir):
     page.screenshot(path=workdir / "studio-preset.png")
 
 
+def test_save_acts_on_the_fields_the_click_sends(page, workdir):
+    """The button sends the fields as the page shows them: a click that overtakes the fields'
+    own updates on a busy server still saves what was typed (here the fields are not touched
+    at all: only the click's values reach the server)."""
+    page.evaluate("() => window.trame.trigger('save_preset', ['sent', '0.25', '-0.5', "
+                  "'a citation', 'sent with the click'])")
+    path = workdir / "presets" / "sent.toml"
+    wait_until(path.is_file)
+    text = path.read_text()
+    assert 'at = [0.25, -0.5]' in text and 'source = "a citation"' in text, text
+    wait_until(lambda: page.get_by_label("preset name").input_value() == "sent")
+    assert page.get_by_label("arousal", exact=True).input_value() == "-0.5"
+
+
 def test_opening_and_scrubbing_a_clip_changes_the_frame(page, workdir):
     page.get_by_label("clip file").fill(str(ROOT / "clips" / "smile.toml"))
     page.get_by_role("button", name="open clip").click()
