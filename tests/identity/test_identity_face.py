@@ -218,3 +218,36 @@ def test_identity_travels_with_a_gltf_export(base, tmp_path):
 
     back = load_gltf(path)  # a facer re-import is the same person
     assert back.identity.name == "random:5" and back.identity.values == face.identity.values
+
+
+def test_au26_and_au27_keep_the_teeth_out_of_the_lips_of_every_identity(base, people):
+    """The jaw opens on every identity without a tooth passing through the lips, the skin round
+    the mouth or the mouth's lining (each tooth's superellipsoid carried to the identity's open
+    jaw by its vertices' affine map: no such point inside, ``sum |q / r|^3.2 > 1``)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "face"))
+    from face_helpers import tooth_clearances
+
+    from facer.face.build import geometry_of
+
+    g = geometry_of(base)
+    teeth = np.concatenate([part_vertices(base, "teeth_upper"),
+                            part_vertices(base, "teeth_lower")])
+    lining = next(index for decal, index in g.decals if decal.part == "mouth")
+    skin = base.mesh.part_vertices("skin")
+    p0 = base.mesh.points
+    near = skin[(np.abs(p0[skin, 0]) < 4.0) & (np.abs(p0[skin, 1] - g.mouth.y_mid) < 3.0)
+                & (p0[skin, 2] > g.mouth.z_front - 4.0)]
+    soft = np.concatenate([near, part_vertices(base, "lips"), lining])
+    # on the built-in face at rest the carried frames are the built ones
+    built = tooth_clearances(g.mouth, p0[soft])
+    carried = tooth_clearances(g.mouth, p0[soft], (p0[teeth], p0[teeth]))
+    assert np.allclose([c for _, c in built], [c for _, c in carried], rtol=1e-6)
+    for face in people:
+        for aus in ({"AU26": 1.0}, {"AU27": 1.0}, {"AU26": 0.5}, {"AU25": 1.0, "AU26": 1.0}):
+            p = _au(face, aus)
+            carried = (p0[teeth], p[teeth])
+            for x, clearance in tooth_clearances(g.mouth, p[soft], carried):
+                assert clearance > 1.0, (face.identity.name, aus, f"x={x:.2f}", clearance)
