@@ -40,7 +40,8 @@ from facer.face import decals as decal_mod
 from facer.face import geometry as geo
 from facer.face.sculpt import RAY_ORIGIN
 
-__all__ = ["HAIRLINE", "hair_decal", "hairline_theta", "hair_height"]
+__all__ = ["HAIRLINE", "LONG_HAIRLINE", "HairStyle", "DEFAULT_STYLE", "hair_decal",
+           "hairline_theta", "hair_height"]
 
 #: The hairline: (|azimuth| degrees, height y on the skin in cm). Forehead, the corners of
 #: the temples' recession, the sideburn (in front of the ear, down to about the tragus's
@@ -60,13 +61,63 @@ COLUMNS = 144
 ROWS = 22
 
 
+#: The hairline of the longest style (hair_length 1): a fringe a little lower on the forehead,
+#: the hair over the top of the ear, and down the back of the neck to the nape.
+LONG_HAIRLINE = (
+    (0.0, 7.0), (16.0, 7.2), (30.0, 7.6), (40.0, 7.4), (50.0, 6.6), (60.0, 5.3),
+    (68.0, 3.9), (74.0, 2.0), (79.0, 0.6), (84.0, 0.2), (88.0, 1.2), (92.0, 1.6),
+    (100.0, 1.6), (114.0, 0.8), (126.0, -1.6), (140.0, -5.0), (154.0, -8.0), (166.0, -9.2),
+    (180.0, -9.5),
+)
+#: Thickness factor of each hair length (shaved, close crop, short, longer).
+LENGTH_THICKNESS = ((0.0, 0.0), (0.25, 0.3), (0.5, 1.0), (1.0, 1.7))
+#: How far the front hairline rises at recession 1 (|azimuth| degrees, cm on the skin): the
+#: temples' corners most (the M of a receding hairline), nothing behind the ear.
+RECEDE = ((0.0, 2.6), (25.0, 3.2), (45.0, 3.8), (60.0, 3.0), (75.0, 1.0), (90.0, 0.0),
+          (180.0, 0.0))
+#: The bald top's edge at recession 1 (|azimuth| degrees, height y on the skin, cm): bald down
+#: to the receded hairline in front, a fringe round the sides above the ears and the back
+#: (the horseshoe). Lesser recession: the edge lies between the crown and this line.
+BALD = ((0.0, 8.0), (50.0, 8.0), (62.0, 7.0), (75.0, 6.6), (90.0, 6.8), (115.0, 6.4),
+        (140.0, 5.4), (180.0, 4.4))
+CROWN_Y = 13.0    # cm: above the top of the head (no bald crown)
+STUBBLE = 0.11    # cm: the lift of a shaved head's stubble over the skin
+HIDE = -0.45      # cm: where hair that a style has not lies (under the skin, unseen)
+
+
+class HairStyle(tuple):
+    """``(length, recession)``: length 0 shaved, 0.25 close crop, 0.5 short (the built-in
+    face's), 1 longer (to the nape, over the ears' tops); recession 0 a full hairline .. 0.4
+    receded temples .. 0.7 a bald crown .. 1 bald on top (a fringe round the sides and back).
+    """
+
+    def __new__(cls, length: float = 0.5, recession: float = 0.0):
+        return super().__new__(cls, (float(length), float(recession)))
+
+    @property
+    def length(self) -> float:
+        return self[0]
+
+    @property
+    def recession(self) -> float:
+        return self[1]
+
+
+DEFAULT_STYLE = HairStyle()
+
+
+def _smooth(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 def _periodic(table, phi_deg: np.ndarray) -> np.ndarray:
     a, v = np.asarray(table, float).T
     return np.interp(np.abs((phi_deg + 180.0) % 360.0 - 180.0), a, v)
 
 
 def hairline_theta(skin: geo.SkinSurface, phi: np.ndarray,
-                   origin=RAY_ORIGIN) -> tuple[np.ndarray, np.ndarray]:
+                   origin=RAY_ORIGIN, hairline=HAIRLINE) -> tuple[np.ndarray, np.ndarray]:
     """Polar angle of the hairline at each azimuth, read off the shot skin grid (each of its
     columns crosses the hairline's height between two rows; linear between them, then
     periodic-linear across columns). phi : (c,) rad -> (theta_h (c,), mean distance of the
@@ -75,7 +126,7 @@ def hairline_theta(skin: geo.SkinSurface, phi: np.ndarray,
     body = skin.points[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)[:, :-1]
     cols = grid.phi[:-1]
     y = body[..., 1]
-    yh = _periodic(HAIRLINE, np.degrees(cols))
+    yh = _periodic(hairline, np.degrees(cols))
     below = y < yh[None, :]
     below[0] = False
     k = np.maximum(np.argmax(below, axis=0), 1)   # the first row under the hairline
@@ -128,20 +179,83 @@ def _bind(skin: geo.SkinSurface, theta: np.ndarray, phi: np.ndarray):
     return best_t, w / np.maximum(w.sum(axis=1, keepdims=True), 1e-12)
 
 
+def _height(skin: geo.SkinSurface, phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """(r, c) height y of the skin at polar angles ``theta`` (r, c) of columns ``phi`` (c,)."""
+    grid = skin.grid
+    body = skin.points[: grid.n_grid].reshape(grid.nv, grid.nu + 1, 3)[:, :-1]
+    cols = grid.phi[:-1]
+    j = np.clip(np.searchsorted(cols, phi), 0, cols.size - 1)
+    out = np.empty_like(theta)
+    for c in range(phi.size):
+        out[:, c] = np.interp(theta[:, c], grid.theta, body[:, j[c], 1])
+    return out
+
+
+def _styled(skin, phi, s, style: HairStyle, origin):
+    """(theta (r, c), lift (r, c), crown lift) of a style's rows (see :func:`hair_decal`)."""
+    length, rec = style
+    deg = np.degrees(phi)
+    long = _smooth((length - 0.5) / 0.5)
+    line = np.asarray(HAIRLINE, float)
+    line[:, 1] += long * (np.asarray(LONG_HAIRLINE)[:, 1] - line[:, 1])
+    line[:, 1] += rec * _periodic(RECEDE, line[:, 0])              # the front hairline
+    top, radius = hairline_theta(skin, phi, origin, tuple(map(tuple, line)))
+    spot = _smooth((rec - 0.3) / 0.7)
+    if spot > 0.0:                                                 # the bald crown's edge
+        bald = np.asarray(BALD, float)
+        bald[:, 1] = CROWN_Y + spot * (bald[:, 1] - CROWN_Y)
+        inner = hairline_theta(skin, phi, origin, tuple(map(tuple, bald)))[0]
+    else:
+        inner = np.zeros_like(top)
+    band = np.maximum(top - inner, 0.0)
+    # (rows of a closed band stay apart, under the skin, so their triangles keep normals)
+    theta = inner[None, :] + s * np.maximum(band, 0.04)[None, :]
+    # thickness: the style's length, thinning with recession; the cut edge of longer hair is
+    # blunter (it rounds over a shorter distance)
+    grow = float(np.interp(length, *np.asarray(LENGTH_THICKNESS).T)) * (1.0 - 0.35 * rec)
+    edge = EDGE * (1.0 - 0.45 * long)
+    thick = _periodic(THICKNESS, deg)[None, :] * grow * (1.0 + 0.25 * long * s)
+    # longer hair hangs from the back of the head instead of following the nape in
+    y = _height(skin, phi, theta)
+    behind = _smooth((np.abs(deg) - 95.0) / 40.0)[None, :]
+    thick = thick + long * behind * 1.1 * _smooth((-1.0 - y) / 5.0)
+    lower = np.clip((top[None, :] - theta) * radius[None, :] / edge, 0.0, 1.0)
+    upper = np.clip((theta - inner[None, :]) * radius[None, :] / EDGE, 0.0, 1.0)
+    open_crown = _smooth(spot / 0.08)
+    env = (1.0 - (1.0 - lower) ** 2) * (1.0 - open_crown * (1.0 - upper) ** 2)
+    base = H0 + (STUBBLE - H0) * (1.0 - _smooth(length / 0.25))
+    lift = base + thick * env
+    # where the band has closed (the bald top) the hair lies under the skin
+    gone = 1.0 - _smooth(band * radius / 0.5)
+    lift = lift + gone[None, :] * (HIDE - lift)
+    crown = base + _periodic(THICKNESS, np.zeros(1))[0] * grow
+    crown = crown + open_crown * (HIDE - crown)
+    return theta, lift, crown
+
+
 def hair_decal(skin: geo.SkinSurface, columns: int = COLUMNS, rows: int = ROWS,
-               origin=RAY_ORIGIN) -> decal_mod.Decal:
-    """The scalp hair as a shell decal ("hair") over the rest skin ``skin``."""
+               origin=RAY_ORIGIN, style: HairStyle = DEFAULT_STYLE) -> decal_mod.Decal:
+    """The scalp hair as a shell decal ("hair") over the rest skin ``skin``.
+
+    style : a :class:`HairStyle`; every style has the same vertices and triangles (the rows
+    run between the style's bald crown and its hairline, and where a style has no hair they
+    lie under the skin), so styles morph into one another.
+    """
     phi = np.linspace(-np.pi, np.pi, columns, endpoint=False)
-    theta_h, radius = hairline_theta(skin, phi, origin)
     sigma = np.linspace(0.0, 1.0, rows + 1)[1:]
     s = (1.0 - (1.0 - sigma) ** 1.5)[:, None]
-    theta = s * theta_h[None, :]
-    height = hair_height(s, phi, theta_h, radius)
+    if HairStyle(*style) == DEFAULT_STYLE:
+        theta_h, radius = hairline_theta(skin, phi, origin)
+        theta = s * theta_h[None, :]
+        height = hair_height(s, phi, theta_h, radius)
+        crown = H0 + _periodic(THICKNESS, np.zeros(1))[0]
+    else:
+        theta, height, crown = _styled(skin, phi, s, HairStyle(*style), origin)
     f = np.broadcast_to(phi, theta.shape)
     # the crown: one vertex
     theta = np.concatenate([[0.0], theta.ravel()])
     f = np.concatenate([[0.0], f.ravel()])
-    lift = np.concatenate([[H0 + _periodic(THICKNESS, np.zeros(1))[0]], height.ravel()])
+    lift = np.concatenate([[crown], height.ravel()])
     tri, bary = _bind(skin, theta, f)
     # triangles: the crown fan and the quads between rows, columns wrapping round; wound so
     # that the normals point out of the head (columns run toward +x at the front)

@@ -56,7 +56,8 @@ _HAIR = ((0.0, (0.86, 0.80, 0.66)), (0.35, (0.66, 0.52, 0.33)), (0.6, (0.40, 0.2
          (0.75, (0.22, 0.15, 0.10)), (1.0, (0.06, 0.05, 0.05)))
 _COPPER = (0.55, 0.22, 0.10)
 _GREY = (0.80, 0.77, 0.72)
-_APPEARANCE = ("melanin", "haemoglobin", "iris", "hair_melanin", "hair_red", "age")
+_APPEARANCE = ("melanin", "haemoglobin", "iris", "hair_melanin", "hair_red", "age",
+               "hair_length")
 _DEFAULT = {p.name: p.default for p in PARAMS}
 
 
@@ -158,6 +159,10 @@ def _raw_labs(v: dict) -> dict[str, np.ndarray]:
     hair = hair + v["hair_red"] * (1.0 - 0.6 * v["hair_melanin"]) * (copper - hair)
     grey = 0.9 * float(np.clip((v["age"] - 35.0) / 45.0, 0.0, 1.0)) ** 1.3
     out["hair"] = hair + grey * (grey_lab - hair)
+    # a shaved head: stubble is a shadow of the hair's colour over the skin
+    t = float(np.clip(v["hair_length"] / 0.25, 0.0, 1.0))
+    out["hair"] = out["hair"] + 0.6 * (1.0 - t * t * (3.0 - 2.0 * t)) * (out["skin"]
+                                                                         - out["hair"])
     out["brows"] = hair + 0.6 * grey * (grey_lab - hair)
     lash = hair.copy()
     lash[0] *= 0.5

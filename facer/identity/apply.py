@@ -24,6 +24,7 @@ import functools
 import numpy as np
 
 from facer.character import Character, Mesh
+from facer.identity.hairstyle import hair_style
 from facer.identity.params import Identity
 from facer.identity.warp import IdentityWarp, age_share
 from facer.morph import Combination, InBetween, MorphSet, MorphTarget
@@ -115,6 +116,11 @@ def apply_identity(face: Character, identity: Identity, materials: dict | None =
     p0, n0 = ms.base_points, ms.base_normals
     n = p0.shape[0]
     dense = {t.name: t for t in ms.targets}
+    hair = hair_style(face, identity)
+    built = p0
+    if hair is not None:      # the identity's hair style, on the built face before the warp
+        p0, n0 = p0.copy(), n0.copy()
+        p0[hair.index], n0[hair.index] = hair.points, hair.normals
 
     # every shape's points and normals, gathered for one evaluation of the warp
     chunks_p, chunks_n, rows = [p0], [n0], []
@@ -122,6 +128,8 @@ def apply_identity(face: Character, identity: Identity, materials: dict | None =
 
     def add(idx, points, normals):
         nonlocal start
+        if hair is not None:
+            hair.fix_shape(built, idx, points, normals)
         chunks_p.append(points)
         chunks_n.append(normals)
         rows.append((idx, slice(start, start + len(points))))

@@ -97,6 +97,12 @@ PARAMS: tuple[Param, ...] = (
     Param("hair_melanin", 0.0, 1.0, 0.75, "appearance",
           "hair and brow eumelanin: 0 platinum blond .. 1 black"),
     Param("hair_red", 0.0, 1.0, 0.0, "appearance", "hair and brow pheomelanin: 0 none .. 1 red"),
+    Param("hair_length", 0.0, 1.0, 0.5, "hair",
+          "scalp hair style: 0 shaved (stubble), 0.25 close crop, 0.5 short (the built-in "
+          "face's), 1 longer (a fuller crown, over the tops of the ears, down to the nape)"),
+    Param("hair_recession", 0.0, 1.0, 0.0, "hair",
+          "0 a full hairline, 0.4 receded temples, 0.7 a bald crown, 1 bald on top (a fringe "
+          "round the sides and the back)"),
 )
 PARAM_NAMES = tuple(p.name for p in PARAMS)
 _BY_NAME = {p.name: p for p in PARAMS}
@@ -195,6 +201,12 @@ melanin        = uniform in one of three equally likely bands: 0.05..0.2, 0.2..0
 haemoglobin    = 0.5 + 0.15 z - 0.2 (melanin - 0.3)
 iris           = 0.45 + 0.9 melanin + 0.2 z;  hair_melanin = 0.55 + 0.7 melanin + 0.2 z
 hair_red       = 0.6 + 0.2 z with probability 0.08 when melanin < 0.2, else 0
+hair_recession = masculine: with probability min(0.1 + 0.011 (age - 20), 0.8),
+                 0.2 + 0.75 (age - 20) / 60 + 0.15 z (else 0);  feminine: 0.2 (age - 50) / 35
+                 with probability 0.3 past 50 (thinning; else 0)
+hair_length    = feminine: 0.82 + 0.12 z (clipped to 0.55..1); masculine: one of shaved 0,
+                 close crop 0.25, short 0.5, longer 0.85 with probabilities 0.08, 0.32, 0.5,
+                 0.1, plus 0.05 z; longer than 0.5 only with recession under 0.5
 """
 
 
@@ -226,6 +238,20 @@ def random_identity(seed: int) -> Identity:
     v["iris"] = 0.45 + 0.9 * mel + 0.2 * z[22]
     v["hair_melanin"] = 0.55 + 0.7 * mel + 0.2 * z[23]
     v["hair_red"] = 0.6 + 0.2 * z[24] if (mel < 0.2 and u[4] < 0.08) else 0.0
+    # the hair style (drawn from the stream's spare values: the other parameters of a seed
+    # stay what they were before styles existed)
+    if sex < 0.0:
+        rec = 0.0
+        if u[5] < min(0.1 + 0.011 * (age - 20.0), 0.8):
+            rec = 0.2 + 0.75 * (age - 20.0) / 60.0 + 0.15 * z[26]
+        k = int(np.searchsorted(np.cumsum([0.08, 0.32, 0.5]), u[6]))
+        length = (0.0, 0.25, 0.5, 0.85)[k] + 0.05 * z[27]
+        if rec >= 0.5:
+            length = min(length, 0.5)
+    else:
+        rec = 0.2 * (age - 50.0) / 35.0 if (age > 50.0 and u[5] < 0.3) else 0.0
+        length = float(np.clip(0.82 + 0.12 * z[27], 0.55, 1.0))
+    v["hair_recession"], v["hair_length"] = rec, length
     clipped = {k: float(np.clip(x, _BY_NAME[k].lo, _BY_NAME[k].hi)) for k, x in v.items()}
     return Identity(clipped, f"random:{int(seed)}")
 

@@ -1,0 +1,102 @@
+"""An identity's hair style on the built face, before the warp.
+
+The built-in face's scalp hair is a shell decal (``facer.face.hair``) whose vertices and
+triangles are the same for every :class:`~facer.face.hair.HairStyle`; a style changes where
+they lie. :func:`hair_style` re-binds the hair to the built face's rest skin for the
+identity's ``hair_length`` and ``hair_recession`` and gives, for any shape of the skin, the
+hair's positions and normals over it; :func:`facer.identity.apply.apply_identity` puts them in
+the rest shape and in every morph shape that moves hair, before the identity's warp, so the
+styled hair is warped and animated like the rest of the face::
+
+    rest                 hair_k = place(style decal, rest skin)
+    morph shape s        hair_k(s) = place(style decal, skin of s)   (for the hair vertices
+                                                                     the shape moves)
+
+A shape moves the hair vertices the built face's shape moved (its sparse index set is kept,
+so every identity shares the face's targets): the frontalis and the brows' muscles move the
+hair on the forehead, and the hair of a style lies on the same scalp. Numeric only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from facer.errors import FacerError
+from facer.identity.params import Identity
+
+__all__ = ["HairRows", "hair_style", "style_of"]
+
+
+def style_of(identity: Identity):
+    """The :class:`~facer.face.hair.HairStyle` of an identity."""
+    from facer.face.hair import HairStyle
+
+    return HairStyle(identity["hair_length"], identity["hair_recession"])
+
+
+@dataclass
+class HairRows:
+    """The styled hair of one face: ``index`` (k,) its vertices in the face, ``points``,
+    ``normals`` (k, 3) at rest (built face, before the warp)."""
+
+    index: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    _geometry: object
+    _decal: object
+
+    def over(self, skin_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(k, 3) hair points and normals over skin positions (n_skin, 3)."""
+        from facer.face.decals import place
+
+        g = self._geometry
+        return place(self._decal, skin_points, g.skin_normals(skin_points))
+
+    def fix_shape(self, p0: np.ndarray, idx: np.ndarray, points: np.ndarray,
+                  normals: np.ndarray) -> None:
+        """Put the style's hair into one shape in place: ``points``, ``normals`` (s, 3) of the
+        shape at its vertices ``idx`` (s,), ``p0`` (n, 3) the rest points of the built face.
+        Only the hair vertices in ``idx`` change."""
+        ns = self._geometry.n_skin
+        at = np.searchsorted(idx, self.index)
+        at = np.minimum(at, len(idx) - 1)
+        hit = idx[at] == self.index
+        if not hit.any():
+            return
+        skin = idx < ns
+        shape = p0[:ns].copy()
+        shape[idx[skin]] = points[skin]
+        hp, hn = self.over(shape)
+        points[at[hit]] = hp[hit]
+        normals[at[hit]] = hn[hit]
+
+
+def hair_style(face, identity: Identity) -> HairRows | None:
+    """The identity's styled hair on ``face`` (a face built by ``facer.face.build_face``), or
+    None when the identity has the built face's style."""
+    from facer.face import hair as hair_mod
+    from facer.face.decals import place
+
+    style = style_of(identity)
+    if style == hair_mod.DEFAULT_STYLE:
+        return None
+    from facer.face.build import geometry_of
+
+    try:
+        g = geometry_of(face)
+    except ValueError:
+        raise FacerError(f"identity {identity.name!r}: a hair style (hair_length, "
+                         f"hair_recession) needs the built-in face's scalp, got a face "
+                         f"{face.name!r} that was not built by facer") from None
+    found = [(d, i) for d, i in g.decals if d.part == "hair"]
+    if not found:
+        return None
+    decal0, index = found[0]
+    decal = hair_mod.hair_decal(g.skin, style=style)
+    if decal.n != decal0.n or not np.array_equal(decal.triangles, decal0.triangles):
+        raise FacerError("hair style: expected the built face's hair topology")
+    ns = g.n_skin
+    p, n = place(decal, g.points[:ns], g.normals[:ns])
+    return HairRows(np.asarray(index), p, n, g, decal)

@@ -1,0 +1,156 @@
+"""Hair styles of identities: geometry on the built face, motion, the random model, masks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from facer.face import hair as hair_mod
+from facer.face.build import geometry_of, part_vertices
+from facer.identity import apply_identity, parse_spec, random_identity
+from facer.identity.hairstyle import hair_style
+
+STYLES = ("hair_length=0", "hair_length=0.25", "hair_length=1", "hair_recession=0.5",
+          "hair_recession=1", "hair_length=0.85,hair_recession=0.4")
+
+
+def _lift(rows):
+    return np.broadcast_to(np.asarray(rows._decal.lift, float), rows.index.shape)
+
+
+def test_the_default_style_is_the_built_face_s_hair(base):
+    assert hair_style(base, parse_spec("sex=0.5,age=60")) is None
+    d0 = next(d for d, _ in geometry_of(base).decals if d.part == "hair")
+    d1 = hair_mod.hair_decal(geometry_of(base).skin, style=hair_mod.HairStyle(0.5, 0.0))
+    assert np.array_equal(d0.tri, d1.tri) and np.array_equal(d0.bary, d1.bary)
+    assert np.array_equal(d0.lift, d1.lift)
+
+
+@pytest.mark.parametrize("spec", STYLES)
+def test_every_style_keeps_the_hair_topology_and_lies_on_or_under_the_scalp(base, spec):
+    rows = hair_style(base, parse_spec(spec))
+    d0 = next(d for d, _ in geometry_of(base).decals if d.part == "hair")
+    assert np.array_equal(rows._decal.triangles, d0.triangles)
+    assert np.all(np.isfinite(rows.points)) and np.allclose(np.linalg.norm(rows.normals, axis=1),
+                                                            1.0, atol=1e-6)
+    lift = _lift(rows)
+    assert lift.max() < 2.6 and lift.min() >= hair_mod.HIDE - 1e-9
+    face = apply_identity(base, parse_spec(spec))
+    assert np.array_equal(face.mesh.triangles, base.mesh.triangles)
+
+
+def test_styles_change_the_hair_as_documented(base):
+    p0 = base.mesh.points
+    idx = part_vertices(base, "hair")
+    rest = _lift(hair_style(base, parse_spec("hair_length=0.5,hair_recession=0.01")))
+    shaved = _lift(hair_style(base, parse_spec("hair_length=0")))
+    crop = _lift(hair_style(base, parse_spec("hair_length=0.25")))
+    assert shaved.max() <= hair_mod.STUBBLE + 1e-9 and shaved.min() > 0.05   # stubble
+    assert 0.15 < crop.max() < 0.5 * rest.max()
+    longer = hair_style(base, parse_spec("hair_length=1"))
+    back = p0[idx, 2] < -3.0
+    # longer hair: down to the nape at the back, thicker at the crown
+    assert longer.points[back & (_lift(longer) > 0.1), 1].min() < \
+        p0[idx][back & (rest > 0.1), 1].min() - 3.0
+    assert _lift(longer).max() > 1.4 * rest.max()
+    # recession 1: nothing over the top of the head and the forehead shows; a fringe round
+    # the back stays
+    bald = hair_style(base, parse_spec("hair_recession=1"))
+    assert np.all(_lift(bald)[bald.points[:, 1] > 9.0] < 0)
+    assert np.all(rest[p0[idx, 1] > 9.0] > 0)
+    assert np.count_nonzero(_lift(bald)[back] > 0.2) > 0.3 * np.count_nonzero(back)
+    receded = hair_style(base, parse_spec("hair_recession=0.4"))
+    front = (p0[idx, 2] > 4.0)
+    edge = lambda r: r.points[front & (_lift(r) > 0.02), 1].min()  # noqa: E731
+    assert edge(receded) > edge(hair_style(base, parse_spec("hair_recession=0.01"))) + 1.0
+
+
+@pytest.mark.parametrize("spec", ["hair_recession=1", "hair_length=1", "hair_length=0",
+                                  "hair_length=0.9,hair_recession=0.45"])
+def test_the_styled_hair_moves_with_the_forehead(base, spec):
+    """Every visible styled hair vertex a muscle moves is in that muscle's target (the target
+    keeps the built face's vertices), and follows the skin there: the frontalis lifts it."""
+    g = geometry_of(base)
+    ns = g.n_skin
+    identity = parse_spec(spec)
+    rows = hair_style(base, identity)
+    seen = _lift(rows) > 0
+    face = apply_identity(base, identity)
+    lifted = 0.0
+    for t in base.morphs.targets:
+        d = np.zeros((base.morphs.n_vertices, 3))
+        d[t.indices] = t.positions
+        if not np.any(d[:ns]):
+            continue
+        moved = np.linalg.norm(rows.over(g.points[:ns] + d[:ns])[0] - rows.points, axis=1)
+        kept = np.isin(rows.index, t.indices)
+        assert moved[seen & ~kept].max(initial=0.0) < 1e-3, (spec, t.name)
+        if t.name.startswith("frontalis"):
+            lifted = max(lifted, moved[seen & kept].max(initial=0.0))
+    if identity["hair_recession"] < 0.5:        # a hairline on the forehead
+        assert lifted > 0.005
+        hair = part_vertices(base, "hair")
+        up = face.evaluate(face.au_map.to_pose({"AU1": 1.0, "AU2": 1.0}, face.dofs)).points[0]
+        rest = face.evaluate(None).points[0]
+        assert (up[hair, 1] - rest[hair, 1]).max() > 0.005
+
+
+def test_random_styles_follow_sex_and_age():
+    people = [random_identity(s) for s in range(400)]
+    assert random_identity(11).values == random_identity(11).values
+    men = [p for p in people if p["sex"] < 0]
+    women = [p for p in people if p["sex"] > 0]
+    young_men = [p for p in men if p["age"] < 35]
+    old_men = [p for p in men if p["age"] > 55]
+    bald = lambda group: np.mean([p["hair_recession"] > 0.3 for p in group])  # noqa: E731
+    assert bald(old_men) > 0.4 and bald(old_men) > 2.0 * bald(young_men)
+    assert bald(women) < 0.05
+    assert np.mean([p["hair_length"] for p in women]) > 0.75
+    assert np.mean([p["hair_length"] for p in men]) < 0.5
+    styles = {round(p["hair_length"] * 4) for p in men}
+    assert {0, 1, 2} <= styles                     # shaved, close crop and short all occur
+    assert all(p["hair_length"] <= 0.5 + 1e-9 for p in men if p["hair_recession"] >= 0.5)
+
+
+def test_the_shipped_identities_have_their_styles():
+    from facer.identity.params import load_identity_file, shipped_identities
+
+    got = {name: load_identity_file(path)[0] for name, path in shipped_identities().items()}
+    assert got["old_man"]["hair_recession"] > 0.7
+    assert got["redhead"]["hair_length"] > 0.8 and got["young_man"]["hair_length"] < 0.3
+    assert {round(i["hair_length"], 2) for i in got.values()} != {0.5}
+
+
+def test_a_shaved_head_is_stubble_coloured():
+    from facer.identity.appearance import colours_lab
+
+    short, shaved = colours_lab(parse_spec("hair_melanin=1")), \
+        colours_lab(parse_spec("hair_melanin=1,hair_length=0"))
+    # black hair shaved: between the hair and the skin
+    assert short["hair"][0] < shaved["hair"][0] < short["skin"][0]
+    assert np.allclose(colours_lab(parse_spec("hair_length=0.3"))["hair"],
+                       colours_lab(parse_spec(None))["hair"])
+
+
+@pytest.mark.render
+def test_every_style_masks_as_hair(base):
+    """Batch masks name the styled hair "hair" where it shows: a shaved head's stubble still
+    covers the scalp, a bald top shows skin, longer hair covers more of the back."""
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS, PartMasks
+
+    def hair_pixels(spec, camera):
+        face = base if spec is None else apply_identity(base, parse_spec(spec))
+        scene = Scene(face, camera=camera, size=(72, 72), aa="none")
+        try:
+            ids, _ = PartMasks(scene).render(face.evaluate(None))
+        finally:
+            scene.close()
+        return np.count_nonzero(ids == PART_IDS["hair"])
+
+    front = {s: hair_pixels(s, "front") for s in (None, "hair_length=0", "hair_recession=1")}
+    assert front[None] > 100
+    assert front["hair_length=0"] > 0.7 * front[None]
+    assert front["hair_recession=1"] < 0.25 * front[None]
+    back0, back1 = hair_pixels(None, "180,0"), hair_pixels("hair_length=1", "180,0")
+    assert back1 > 1.2 * back0
