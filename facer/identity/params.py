@@ -81,6 +81,10 @@ PARAMS: tuple[Param, ...] = (
     Param("eye_size", -1.0, 1.0, 0.0, "shape", "-1 small .. +1 large eyes (eyeball and lids)"),
     Param("eye_spacing", -1.0, 1.0, 0.0, "shape", "-1 close-set .. +1 wide-set eyes"),
     Param("eye_tilt", -1.0, 1.0, 0.0, "shape", "-1 outer corners down .. +1 outer corners up"),
+    Param("lid_fold", -1.0, 1.0, 0.0, "shape",
+          "-1 deep-set, a high crease under a hollow .. +1 hooded: the fold under the brow "
+          "over the crease and an epicanthic fold over the inner corner (age and adiposity "
+          "add to it)"),
     Param("ear_size", -1.0, 1.0, 0.0, "shape",
           "-1 small .. +1 large ears (acts where the face has ear landmarks)"),
     Param("ear_protrusion", -1.0, 1.0, 0.0, "shape",
@@ -196,7 +200,7 @@ sex            = ±(0.55 + 0.3 u), the sign a fair coin
 age            = 18 + 67 · Beta(1.6, 2.4)   (median about 43, a tail to 85)
 adiposity      = 0.35 z + 0.004 (age - 40)  (heavier with age)
 head_height/_width = 1 + 0.025 z + 0.015 · max(-sex, 0)  (masculine heads larger)
-shape offsets  = 0.35 z, clipped to ±0.9 (cupid_bow too); asymmetry = 0.4 z
+shape offsets  = 0.35 z, clipped to ±0.9 (cupid_bow and lid_fold too); asymmetry = 0.4 z
 melanin        = uniform in one of three equally likely bands: 0.05..0.2, 0.2..0.5, 0.5..0.95
 haemoglobin    = 0.5 + 0.15 z - 0.2 (melanin - 0.3)
 iris           = 0.45 + 0.9 melanin + 0.2 z;  hair_melanin = 0.55 + 0.7 melanin + 0.2 z
@@ -230,6 +234,7 @@ def random_identity(seed: int) -> Identity:
         v[name] = float(np.clip(0.35 * z[3 + i], -0.9, 0.9))
     v["asymmetry"] = 0.4 * z[20]
     v["cupid_bow"] = float(np.clip(0.35 * z[25], -0.9, 0.9))
+    v["lid_fold"] = float(np.clip(0.35 * z[28], -0.9, 0.9))
     band = int(u[2] * 3)
     lo, hi = ((0.05, 0.2), (0.2, 0.5), (0.5, 0.95))[min(band, 2)]
     mel = lo + (hi - lo) * u[3]

@@ -50,9 +50,21 @@ def age_share(age: float) -> tuple[float, float]:
                                                                           0.0, 1.0))
 
 
+#: The upper lid's fold, per unit of ``lid_fold`` (+1 hooded): (centre offset from the eye's
+#: centre, radii, displacement), cm on the built face (mirrored for the right eye): the skin
+#: between the lid's crease and the brow comes down and forward over the crease (the outer
+#: half most), and the skin over the inner canthus down and toward the eye (an epicanthic
+#: fold). Each is gated by the distance from the eye's centre (0 within 1.22 eyeball radii,
+#: full from 1.6): the lid on the eyeball and the eyeball itself do not move.
+_FOLD = (
+    ((0.35, 1.0, 0.95), (1.15, 0.45, 0.75), (0.0, -0.27, 0.13)),
+    ((-1.25, 0.2, 1.2), (0.35, 0.4, 0.5), (0.12, -0.08, 0.05)),
+)
+_FOLD_GATE = (1.22, 1.6)
+
 _OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
             "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
-            "eye_size")
+            "eye_size", "lid_fold")
 
 
 def effective(identity: Identity) -> dict[str, float]:
@@ -77,6 +89,7 @@ def effective(identity: Identity) -> dict[str, float]:
     e["eye_size"] = v["eye_size"] + 0.5 * sex - 0.25 * adip
     e["head_width"] = v["head_width"] * (1.0 - 0.03 * sex + 0.04 * adip)
     e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
+    e["lid_fold"] = v["lid_fold"] + 0.4 * old + 0.15 * adip
     for name in _OFFSETS:
         e[name] = float(np.clip(e[name], -1.5, 1.5))
     e["old"], e["young"] = old, young
@@ -216,6 +229,21 @@ class IdentityWarp:
             th = sign * 0.14 * e["eye_tilt"]
             R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
             self._eye.append((c, self._plain(c[None])[0], k * R, 1.15 * radius, 2.6 * radius))
+        # the upper lids' fold, about each warped eye (its scale; the eyeball stays put)
+        self._folds = []
+        for (s, sign), (c, wc, M, r0, _) in zip([x for x in sides if x[0] in self.eyes],
+                                                 self._eye):
+            amount = e["lid_fold"]
+            if amount == 0.0:
+                continue
+            kk = float(np.cbrt(np.linalg.det(M)))
+            radius = r0 / 1.15
+            for offset, radii, v in _FOLD:
+                off = np.array(offset) * (sign, 1.0, 1.0)
+                vv = np.array(v) * (sign, 1.0, 1.0)
+                self._folds.append((wc + kk * off, 1.0 / (kk * np.array(radii)),
+                                    kk * amount * vv, wc, kk * _FOLD_GATE[0] * radius,
+                                    kk * _FOLD_GATE[1] * radius))
 
     def numeric_jacobian(self, points: np.ndarray, h: float = 1e-4) -> np.ndarray:
         """(N, 3, 3) Jacobian by central differences (a check of :meth:`jacobian`)."""
@@ -295,6 +323,25 @@ class IdentityWarp:
                 J[near] += (b[:, None, None] * (M[None] - J[near])
                             + gap[:, :, None] * grad_b[:, None, :])
             w[near] += b[:, None] * gap
+        for c, ir, v, centre, ra, rb in self._folds:
+            q = (w - c) * ir
+            r2 = np.einsum("ij,ij->i", q, q)
+            near = np.flatnonzero(r2 < _SUPPORT2)
+            if not len(near):
+                continue
+            qn = q[near]
+            a = 1.0 - r2[near] / _SUPPORT2
+            f = a * a * a
+            rel = w[near] - centre
+            dist = np.maximum(np.linalg.norm(rel, axis=1), 1e-12)
+            t = np.clip((dist - ra) / (rb - ra), 0.0, 1.0)
+            g = t * t * (3.0 - 2.0 * t)
+            if jac:
+                grad_f = qn * ((-6.0 / _SUPPORT2) * a * a)[:, None] * ir
+                grad_g = (6.0 * t * (1.0 - t) / (rb - ra) / dist)[:, None] * rel
+                grad = g[:, None] * grad_f + f[:, None] * grad_g           # (m, 3)
+                J[near] += v[None, :, None] * np.einsum("mj,mjk->mk", grad, J[near])[:, None, :]
+            w[near] += (f * g)[:, None] * v
         return (w, J) if jac else w
 
     def __call__(self, points: np.ndarray) -> np.ndarray:

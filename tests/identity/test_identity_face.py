@@ -251,3 +251,40 @@ def test_au26_and_au27_keep_the_teeth_out_of_the_lips_of_every_identity(base, pe
             carried = (p0[teeth], p[teeth])
             for x, clearance in tooth_clearances(g.mouth, p[soft], carried):
                 assert clearance > 1.0, (face.identity.name, aus, f"x={x:.2f}", clearance)
+
+
+@pytest.mark.parametrize("fold", [-1.0, 1.0])
+def test_the_lid_fold_shapes_the_lid_and_the_lids_still_close(base, fold):
+    """lid_fold at its extremes (with age and adiposity adding to it): the skin between the
+    crease and the brow comes down (hooded) or goes up and back (deep-set); the warp stays a
+    diffeomorphism with its analytic Jacobian; AU43 still closes the lids, AU5 still opens
+    them, and no lid enters the eyeball."""
+    spec = f"lid_fold={fold},age={85 if fold > 0 else 18},adiposity={fold}"
+    w = warp_of(base, parse_spec(spec))
+    p = base.mesh.points
+    assert np.linalg.det(w.jacobian(p)).min() > 0.3
+    sample = p[:: 7]
+    assert np.abs(w.jacobian(sample) - w.numeric_jacobian(sample)).max() < 1e-5
+    plain = warp_of(base, parse_spec(f"age={85 if fold > 0 else 18},adiposity={fold}"))
+    face = apply_identity(base, parse_spec(spec))
+    centres = eye_centres(face)
+    skin = face.mesh.part_vertices("skin")
+    rest = face.evaluate(None).points[0].astype(np.float64)
+    for side in "LR":
+        c, r = centres[side]
+        lid = base.mesh.points[base.landmarks[f"lid_upper_{side}"]]
+        brow = base.mesh.points[base.landmarks[f"brow_mid_{side}"]]
+        fold_zone = skin[(np.abs(p[skin, 0] - lid[0]) < 0.6) & (p[skin, 1] > lid[1] + 0.5)
+                         & (p[skin, 1] < brow[1] - 0.4) & (p[skin, 2] > lid[2] - 0.4)]
+        dy = (w(p[fold_zone]) - plain(p[fold_zone]))[:, 1]
+        assert (dy.min() < -0.07) if fold > 0 else (dy.max() > 0.07), (side, dy.min(), dy.max())
+        up, lo = eye_slit_vertices(base, side)
+        shut = _au(face, {"AU43": 1.0})
+        gap0 = np.linalg.norm(rest[up] - rest[lo], axis=1).max()
+        assert np.linalg.norm(shut[up] - shut[lo], axis=1).max() < 0.02 * gap0
+        wide = _au(face, {"AU5": 1.0})
+        assert np.linalg.norm(wide[up] - wide[lo], axis=1).max() > gap0 + 0.1
+        radius = np.linalg.norm(face.mesh.points[part_vertices(base, f"eye_{side}")] - c,
+                                axis=1).max()
+        for pts in (rest, shut, wide, _au(face, {"AU43": 0.5})):
+            assert np.linalg.norm(pts[skin] - c, axis=1).min() >= radius - 1e-3, side
