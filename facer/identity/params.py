@@ -89,6 +89,10 @@ PARAMS: tuple[Param, ...] = (
           "-1 small .. +1 large ears (acts where the face has ear landmarks)"),
     Param("ear_protrusion", -1.0, 1.0, 0.0, "shape",
           "-1 flat .. +1 protruding ears (acts where the face has ear landmarks)"),
+    Param("neck_width", -1.0, 1.0, 0.0, "shape",
+          "-1 slender .. +1 thick neck (masculine sex, adiposity and age add to it)"),
+    Param("neck_length", -1.0, 1.0, 0.0, "shape",
+          "-1 short .. +1 long neck (feminine sex adds to it, adiposity and age take from it)"),
     Param("asymmetry", -1.0, 1.0, 0.0, "shape",
           "a mild natural asymmetry (brow, eye, mouth corner, nose tip and chin off the "
           "midline); the sign picks the side"),
@@ -200,7 +204,8 @@ sex            = ±(0.55 + 0.3 u), the sign a fair coin
 age            = 18 + 67 · Beta(1.6, 2.4)   (median about 43, a tail to 85)
 adiposity      = 0.35 z + 0.004 (age - 40)  (heavier with age)
 head_height/_width = 1 + 0.025 z + 0.015 · max(-sex, 0)  (masculine heads larger)
-shape offsets  = 0.35 z, clipped to ±0.9 (cupid_bow and lid_fold too); asymmetry = 0.4 z
+shape offsets  = 0.35 z, clipped to ±0.9 (cupid_bow, lid_fold, neck_width and neck_length
+                 too); asymmetry = 0.4 z
 melanin        = uniform in one of three equally likely bands: 0.05..0.2, 0.2..0.5, 0.5..0.95
 haemoglobin    = 0.5 + 0.15 z - 0.2 (melanin - 0.3)
 iris           = 0.45 + 0.9 melanin + 0.2 z;  hair_melanin = 0.55 + 0.7 melanin + 0.2 z
@@ -235,6 +240,8 @@ def random_identity(seed: int) -> Identity:
     v["asymmetry"] = 0.4 * z[20]
     v["cupid_bow"] = float(np.clip(0.35 * z[25], -0.9, 0.9))
     v["lid_fold"] = float(np.clip(0.35 * z[28], -0.9, 0.9))
+    v["neck_width"] = float(np.clip(0.35 * z[29], -0.9, 0.9))
+    v["neck_length"] = float(np.clip(0.35 * z[30], -0.9, 0.9))
     band = int(u[2] * 3)
     lo, hi = ((0.05, 0.2), (0.2, 0.5), (0.5, 0.95))[min(band, 2)]
     mel = lo + (hi - lo) * u[3]

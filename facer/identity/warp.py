@@ -7,6 +7,7 @@ its Jacobian determinant stays positive, a test checks). Three layers::
 
     W(p) = A(p + D(p))                      D: regional displacements; A: the head's scale
     W'(p) = W(p) + b_e(p) (S_e(p) - W(p))    near each eye e: its similarity S_e
+    W''(p) = N(F(W'(p)))                     F: the lids' folds; N: the neck
 
 * Regional terms (``D``): each is a smooth anisotropic falloff ``f(p) = (1 - |q|^2 / 6)^3``,
   ``q = (p - c) / r``, zero for ``|q| >= sqrt 6`` (compact and twice differentiable, close to
@@ -21,6 +22,13 @@ its Jacobian determinant stays positive, a test checks). Three layers::
   ``1.15`` eyeball radii of its centre the warp is the similarity
   ``S_e(p) = W(c_e) + s_e R_z(±tilt) (p - c_e)`` (``s_e`` the cube root of ``det J_W(c_e)``
   times the eye-size factor), blended into ``W`` by a quintic smoothstep out to ``2.6`` radii.
+
+* Folds (``lid_fold``): about each warped eye, translations of the skin between the crease
+  and the brow (down and forward: hooded) and over the inner canthus (an epicanthic fold),
+  each falloff times a smoothstep of the distance from the eye's centre (0 within 1.22
+  eyeball radii): the eyeball and the lid on it keep their similarity.
+* Neck (``neck_width``, ``neck_length``): below the jaw, ``x, z`` scaled about the neck's
+  axis by ``1 + k h(y)`` and ``y`` lowered by ``L g(y)`` (smoothsteps from the top of the neck).
 
 Normals go through the Jacobian: ``n' = cof(J) n / |cof(J) n|`` with ``J`` analytic (each
 term's gradient, the smoothstep's gradient). Numeric only (numpy).
@@ -64,7 +72,7 @@ _FOLD_GATE = (1.22, 1.6)
 
 _OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
             "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
-            "eye_size", "lid_fold")
+            "eye_size", "lid_fold", "neck_width", "neck_length")
 
 
 def effective(identity: Identity) -> dict[str, float]:
@@ -90,6 +98,8 @@ def effective(identity: Identity) -> dict[str, float]:
     e["head_width"] = v["head_width"] * (1.0 - 0.03 * sex + 0.04 * adip)
     e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
     e["lid_fold"] = v["lid_fold"] + 0.4 * old + 0.15 * adip
+    e["neck_width"] = v["neck_width"] - 0.6 * sex + 0.5 * adip + 0.15 * old
+    e["neck_length"] = v["neck_length"] + 0.3 * sex - 0.25 * adip - 0.2 * old
     for name in _OFFSETS:
         e[name] = float(np.clip(e[name], -1.5, 1.5))
     e["old"], e["young"] = old, young
@@ -229,6 +239,14 @@ class IdentityWarp:
             th = sign * 0.14 * e["eye_tilt"]
             R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
             self._eye.append((c, self._plain(c[None])[0], k * R, 1.15 * radius, 2.6 * radius))
+        # the neck (below the jaw), in the warped face: its width and length
+        self._neck = None
+        if e["neck_width"] != 0.0 or e["neck_length"] != 0.0:
+            cy, (_, sy, sz) = self._centre[1], self._scale
+            y_top = cy + sy * (-10.0 * u - cy)      # under the jaw (the built face's -10 cm)
+            self._neck = ((0.12 * e["neck_width"], 0.08 * e["neck_width"]),
+                          1.2 * u * e["neck_length"], -0.8 * u * sz, y_top,
+                          y_top - 4.0 * u * sy, y_top - 6.0 * u * sy)
         # the upper lids' fold, about each warped eye (its scale; the eyeball stays put)
         self._folds = []
         for (s, sign), (c, wc, M, r0, _) in zip([x for x in sides if x[0] in self.eyes],
@@ -342,7 +360,35 @@ class IdentityWarp:
                 grad = g[:, None] * grad_f + f[:, None] * grad_g           # (m, 3)
                 J[near] += v[None, :, None] * np.einsum("mj,mjk->mk", grad, J[near])[:, None, :]
             w[near] += (f * g)[:, None] * v
+        if self._neck is not None:
+            w, J = self._neck_stage(w, J)
         return (w, J) if jac else w
+
+    def _neck_stage(self, w: np.ndarray, J):
+        """The neck's width and length (below the jaw): ``x, z`` scaled about the neck's axis
+        by ``1 + k h(y)``, ``y`` lowered by ``L g(y)`` (h, g smoothsteps from the top of the
+        neck down)."""
+        (kx, kz), length, axis_z, top, full_w, full_l = self._neck
+        y = w[:, 1]
+        tw = np.clip((top - y) / (top - full_w), 0.0, 1.0)
+        tl = np.clip((top - y) / (top - full_l), 0.0, 1.0)
+        h, g = tw * tw * (3.0 - 2.0 * tw), tl * tl * (3.0 - 2.0 * tl)
+        dh = -6.0 * tw * (1.0 - tw) / (top - full_w)                    # dh/dy
+        dg = -6.0 * tl * (1.0 - tl) / (top - full_l)
+        x, z = w[:, 0], w[:, 2] - axis_z
+        out = w.copy()
+        out[:, 0] = x * (1.0 + kx * h)
+        out[:, 1] = y - length * g
+        out[:, 2] = axis_z + z * (1.0 + kz * h)
+        if J is not None:
+            G = np.zeros((len(w), 3, 3))
+            G[:, 0, 0] = 1.0 + kx * h
+            G[:, 0, 1] = kx * x * dh
+            G[:, 1, 1] = 1.0 - length * dg
+            G[:, 2, 2] = 1.0 + kz * h
+            G[:, 2, 1] = kz * z * dh
+            J = np.einsum("mij,mjk->mik", G, J)
+        return out, J
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         """Warped points: (N, 3) -> (N, 3) float64."""

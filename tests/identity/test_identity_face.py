@@ -288,3 +288,42 @@ def test_the_lid_fold_shapes_the_lid_and_the_lids_still_close(base, fold):
                                 axis=1).max()
         for pts in (rest, shut, wide, _au(face, {"AU43": 0.5})):
             assert np.linalg.norm(pts[skin] - c, axis=1).min() >= radius - 1e-3, side
+
+
+def test_the_neck_varies_below_the_jaw_and_the_head_joint_stays(base):
+    """neck_width scales the neck about its axis below the jaw, neck_length lowers its base;
+    the head above the jaw, the head and jaw joints stay where the rest of the identity puts
+    them, and skinning at rest is still the identity; sex and adiposity drive the neck too."""
+    p = base.mesh.points
+    skin = base.mesh.part_vertices("skin")
+    neck = skin[p[skin, 1] < -15.0]
+    head = np.flatnonzero(p[:, 1] > -7.0)
+    names = base.skeleton.names
+
+    def width(face):
+        q = face.mesh.points[neck]
+        return np.ptp(q[:, 0])
+
+    w0 = width(base)
+    thick = apply_identity(base, parse_spec("neck_width=1"))
+    slender = apply_identity(base, parse_spec("neck_width=-1"))
+    assert width(thick) > 1.08 * w0 and width(slender) < 0.92 * w0
+    long = apply_identity(base, parse_spec("neck_length=1"))
+    assert long.mesh.points[neck, 1].min() < p[neck, 1].min() - 1.0
+    for face in (thick, slender, long):
+        assert np.abs(face.mesh.points[head] - p[head]).max() < 1e-9
+        world = face.skeleton.bind_world()[:, :3, 3]
+        base_world = base.skeleton.bind_world()[:, :3, 3]
+        for j in ("head", "jaw", "eye_L", "eye_R"):
+            assert np.allclose(world[names.index(j)], base_world[names.index(j)], atol=1e-9)
+        rest = face.evaluate(None).points[0]
+        assert np.abs(rest - face.mesh.points).max() < 1e-4
+        turned = face.evaluate(face.au_map.to_pose({"AU51": 1.0}, face.dofs)).points[0]
+        assert np.all(np.isfinite(turned)) and np.abs(turned - rest).max() > 0.5
+    w = warp_of(base, parse_spec("neck_width=1,neck_length=1,adiposity=1,sex=-1,age=85"))
+    assert np.linalg.det(w.jacobian(p)).min() > 0.3
+    sample = p[:: 7]
+    assert np.abs(w.jacobian(sample) - w.numeric_jacobian(sample)).max() < 1e-5
+    man = apply_identity(base, parse_spec("sex=-1,adiposity=0.5"))
+    woman = apply_identity(base, parse_spec("sex=1"))
+    assert width(man) > 1.1 * width(woman)
