@@ -117,12 +117,13 @@ def _au_keys(face, args) -> list[str]:
 class _Tiler:
     """Renders tiles (one face per view) and crops them to the face."""
 
-    def __init__(self, face, size, cameras):
+    def __init__(self, face, size, cameras, head: bool = False):
         from facer.render import Scene
 
         self.face = face
         w, h = size
         self.size = size
+        self.head = head     # the whole head (crown to under the chin), not the face alone
         # render the whole character larger and crop the face out of it
         # (rendered at twice the crop's size and filtered down: supersampling)
         self.scenes = [Scene(face, camera=c, size=(4 * w, 4 * h), aa="none") for c in cameras]
@@ -140,10 +141,12 @@ class _Tiler:
         W, H = scene.size
         cx = 0.5 * (uv[:, 0].min() + uv[:, 0].max())
         top, bottom = uv[:, 1].min(), uv[:, 1].max()
-        span = max((bottom - top) * 1.75, 1.0)
+        span = max((bottom - top) * (2.15 if self.head else 1.75), 1.0)
         scale = span / h
+        if self.head:                 # (within the rendered image)
+            scale = min(scale, W / w, H / h)
         bw, bh = w * scale, h * scale
-        cy = top + 0.46 * (bottom - top)
+        cy = top + (0.12 if self.head else 0.46) * (bottom - top)
         x0 = int(round(np.clip(cx - bw / 2, 0, W - bw)))
         y0 = int(round(np.clip(cy - bh / 2, 0, H - bh)))
         return x0, y0, int(round(bw)), int(round(bh))

@@ -247,7 +247,7 @@ def run_sheet(args: argparse.Namespace) -> int:
                 from facer.emotion import preset_values
 
                 pose = preset_values(preset[0], face, preset[1])[None]
-            tiler = _Tiler(face, size, ("front", "three-quarter"))
+            tiler = _Tiler(face, size, ("front", "three-quarter"), head=True)
             try:
                 front, tq = tiler.tiles(face.evaluate(pose))
             finally:

@@ -54,12 +54,12 @@ class Param:
 #: factors, appearance parameters are pigment fractions in 0..1.
 PARAMS: tuple[Param, ...] = (
     Param("sex", -1.0, 1.0, 0.0, "global",
-          "-1 masculine .. +1 feminine: brow ridge, jaw, chin, nose, lips, eyes, head size "
-          "and forehead slope together"),
+          "-1 masculine .. +1 feminine: brow ridge, brows, jaw, chin, nose, lips, eyes, neck, "
+          "head size and forehead slope together (and the hair style random:SEED draws)"),
     Param("age", 18.0, 85.0, 30.0, "global",
           "years: from 30 on, soft-tissue sag (jowls, cheeks, brows, under the chin), thinner "
-          "lips, eye bags, nasolabial and forehead lines at rest, greying hair, thinner and "
-          "greying brows"),
+          "lips, eye bags, hooded lids, nasolabial and forehead lines at rest, greying hair, "
+          "thinner and greying brows"),
     Param("adiposity", -1.0, 1.0, 0.0, "global",
           "-1 lean .. +1 heavy: cheeks, jowls, under the chin and head width"),
     Param("head_height", 0.9, 1.1, 1.0, "global", "vertical scale of the head (factor)"),

@@ -72,7 +72,7 @@ _FOLD_GATE = (1.22, 1.6)
 
 _OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
             "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
-            "eye_size", "lid_fold", "neck_width", "neck_length")
+            "eye_size", "lid_fold", "neck_width", "neck_length", "brow_lift")
 
 
 def effective(identity: Identity) -> dict[str, float]:
@@ -82,21 +82,23 @@ def effective(identity: Identity) -> dict[str, float]:
     sex, adip = v["sex"], v["adiposity"]
     old, young = age_share(v["age"])
     e = dict(v)
-    e["brow_ridge"] = v["brow_ridge"] - 0.9 * sex
-    e["forehead_slope"] = v["forehead_slope"] - 0.7 * sex
-    e["cheekbones"] = v["cheekbones"] + 0.4 * sex - 0.3 * old - 0.3 * adip
-    e["jaw_width"] = v["jaw_width"] - 0.8 * sex + 0.4 * adip
-    e["jaw_angle"] = v["jaw_angle"] - 0.7 * sex
-    e["chin"] = v["chin"] - 0.6 * sex
-    e["nose_length"] = v["nose_length"] - 0.5 * sex + 0.35 * old
-    e["nose_width"] = v["nose_width"] - 0.5 * sex + 0.3 * adip + 0.2 * old
+    e["brow_ridge"] = v["brow_ridge"] - 1.1 * sex
+    e["forehead_slope"] = v["forehead_slope"] - 0.8 * sex
+    e["cheekbones"] = v["cheekbones"] + 0.5 * sex - 0.3 * old - 0.3 * adip
+    e["jaw_width"] = v["jaw_width"] - 1.1 * sex + 0.4 * adip
+    e["jaw_angle"] = v["jaw_angle"] - 0.9 * sex
+    e["chin"] = v["chin"] - 0.75 * sex
+    e["nose_length"] = v["nose_length"] - 0.6 * sex + 0.35 * old
+    e["nose_width"] = v["nose_width"] - 0.6 * sex + 0.3 * adip + 0.2 * old
     e["nose_bridge"] = v["nose_bridge"] - 0.4 * sex
     e["nose_tip"] = v["nose_tip"] + 0.25 * sex - 0.35 * old
-    e["lip_fullness"] = v["lip_fullness"] + 0.6 * sex - 0.8 * old + 0.2 * young + 0.2 * adip
+    e["lip_fullness"] = v["lip_fullness"] + 0.75 * sex - 0.8 * old + 0.2 * young + 0.2 * adip
     e["lip_width"] = v["lip_width"] + 0.1 * adip - 0.1 * sex
-    e["eye_size"] = v["eye_size"] + 0.5 * sex - 0.25 * adip
-    e["head_width"] = v["head_width"] * (1.0 - 0.03 * sex + 0.04 * adip)
+    e["eye_size"] = v["eye_size"] + 0.6 * sex - 0.25 * adip
+    e["head_width"] = v["head_width"] * (1.0 - 0.045 * sex + 0.04 * adip)
     e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
+    # feminine brows sit higher and are finer; masculine ones lower and heavier
+    e["brow_lift"] = 0.9 * sex
     e["lid_fold"] = v["lid_fold"] + 0.4 * old + 0.15 * adip
     e["neck_width"] = v["neck_width"] - 0.6 * sex + 0.5 * adip + 0.15 * old
     e["neck_length"] = v["neck_length"] + 0.3 * sex - 0.25 * adip - 0.2 * old
@@ -148,6 +150,9 @@ class IdentityWarp:
         old, adip = e["old"], e["adiposity"]
         for s, sx in sides:
             if has(f"brow_mid_{s}"):
+                bm = lm[f"brow_mid_{s}"]
+                move(off(bm, (0.3 * sx, 0.1, 0)), (1.5, 0.8, 1.3), (0, 0.16, 0), e["brow_lift"])
+                scale(bm, (1.7, 0.55, 1.3), bm, (0, -0.3, 0), e["brow_lift"])
                 move(off(lm[f"brow_mid_{s}"], (0, 0.1, -0.3)), (1.6, 0.7, 1.4), (0, 0.05, 0.45),
                      e["brow_ridge"])
             if has(f"cheekbone_{s}"):
