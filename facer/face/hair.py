@@ -26,6 +26,21 @@ with ``d`` the distance along the skin from the hairline (``(1 - s) theta_h`` ti
 column's mean radius), ``T`` the thickness (fullest over the crown, thinner over the sides
 and the nape) and ``H0`` the small lift every decal has over the skin.
 
+Styles (:class:`HairStyle`, ``(length, recession)``; the identity parameters ``hair_length``
+and ``hair_recession``). The default ``(0.5, 0)`` is the layout above, unchanged. Every other
+style keeps the same vertices and triangles and moves its rows between two edges per column:
+the front hairline (:data:`HAIRLINE` moved toward :data:`LONG_HAIRLINE` as the length goes from
+0.5 to 1, raised by recession times :data:`RECEDE`) and the bald crown's edge (from above the
+crown, :data:`CROWN_Y`, down toward :data:`BALD` as recession goes from 0.3 to 1)::
+
+    theta(s, phi) = theta_b + s max(theta_t - theta_b, 0.04)
+    h = base + T(phi) G(length) (1 - 0.35 recession) E_lower E_upper (+ the hang of longer hair)
+
+``G`` the thickness factor (:data:`LENGTH_THICKNESS`: 0 shaved, 0.3 close crop, 1 short, 1.7
+longer), ``base`` the stubble's lift (:data:`STUBBLE`) when shaved, ``E`` the rounding at
+both edges; where the band between the edges has closed (the bald top) the rows lie at
+:data:`HIDE`, under the skin.
+
 Binding. A hair vertex's direction gives its texture coordinates exactly as the skin's grid
 does (``geometry.texture_coordinates``); on the scalp the skin's texture coordinates are the
 unrelaxed grid, so the vertex lies in grid cell ``(i, j)`` found from them directly, and in

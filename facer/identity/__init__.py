@@ -10,7 +10,7 @@
 in-betweens, correctives, skeleton and landmarks; age at rest), ``appearance`` (colours of
 skin, lips, iris, brows and hair through materials; colour-science lazily) and ``cache``
 (identity faces by spec, in memory and on disk), ``morph`` (a DOF morphing one identity into
-another). Reference: docs/identity.md.
+another), ``hairstyle`` (the identity's hair style on the built face, before the warp). Reference: docs/identity.md.
 """
 
 from facer.identity.params import (PARAM_NAMES, PARAMS, Identity, Param, parse_spec,
