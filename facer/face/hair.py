@@ -234,6 +234,9 @@ def _styled(skin, phi, s, style: HairStyle, origin):
     y = _height(skin, phi, theta)
     behind = _smooth((np.abs(deg) - 95.0) / 40.0)[None, :]
     thick = thick + long * behind * 1.1 * _smooth((-1.0 - y) / 5.0)
+    # and falls fuller over the sides (a bob's silhouette), most toward its ends
+    beside = (_smooth((np.abs(deg) - 55.0) / 25.0) * _smooth((150.0 - np.abs(deg)) / 30.0))
+    thick = thick + long * 0.45 * beside[None, :] * s
     lower = np.clip((top[None, :] - theta) * radius[None, :] / edge, 0.0, 1.0)
     upper = np.clip((theta - inner[None, :]) * radius[None, :] / EDGE, 0.0, 1.0)
     open_crown = _smooth(spot / 0.08)

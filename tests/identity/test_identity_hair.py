@@ -141,7 +141,7 @@ def test_every_style_masks_as_hair(base):
 
     def hair_pixels(spec, camera):
         face = base if spec is None else apply_identity(base, parse_spec(spec))
-        scene = Scene(face, camera=camera, size=(72, 72), aa="none")
+        scene = Scene(face, camera=camera, size=(72, 72), aa="none", wrinkle_map_size=32)
         try:
             ids, _ = PartMasks(scene).render(face.evaluate(None))
         finally:
