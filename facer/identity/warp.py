@@ -3,7 +3,7 @@
 ``W : R^3 -> R^3`` is built once per (face, identity) and applied to every point the face has
 (rest points, morph shapes, joints), so everything that coincides at rest keeps coinciding and
 non-intersecting surfaces stay apart (the warp is a diffeomorphism for parameters in range:
-its Jacobian determinant stays positive, a test checks). Three layers::
+its Jacobian determinant stays positive, a test checks). In layers::
 
     W(p) = A(p + D(p))                      D: regional displacements; A: the head's scale
     W'(p) = W(p) + b_e(p) (S_e(p) - W(p))    near each eye e: its similarity S_e
