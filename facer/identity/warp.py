@@ -347,13 +347,14 @@ class IdentityWarp:
                             + gap[:, :, None] * grad_b[:, None, :])
             w[near] += b[:, None] * gap
         for c, ir, v, centre, ra, rb in self._folds:
-            q = (w - c) * ir
-            r2 = np.einsum("ij,ij->i", q, q)
-            near = np.flatnonzero(r2 < _SUPPORT2)
+            near = np.flatnonzero(np.abs(w[:, 0] - c[0]) < _SUPPORT / ir[0])
+            qn = (w[near] - c) * ir
+            r2 = np.einsum("ij,ij->i", qn, qn)
+            inside = r2 < _SUPPORT2
+            near, qn, r2 = near[inside], qn[inside], r2[inside]
             if not len(near):
                 continue
-            qn = q[near]
-            a = 1.0 - r2[near] / _SUPPORT2
+            a = 1.0 - r2 / _SUPPORT2
             f = a * a * a
             rel = w[near] - centre
             dist = np.maximum(np.linalg.norm(rel, axis=1), 1e-12)
@@ -374,25 +375,26 @@ class IdentityWarp:
         by ``1 + k h(y)``, ``y`` lowered by ``L g(y)`` (h, g smoothsteps from the top of the
         neck down)."""
         (kx, kz), length, axis_z, top, full_w, full_l = self._neck
-        y = w[:, 1]
+        rows = np.flatnonzero(w[:, 1] < top)           # only the neck moves
+        y = w[rows, 1]
         tw = np.clip((top - y) / (top - full_w), 0.0, 1.0)
         tl = np.clip((top - y) / (top - full_l), 0.0, 1.0)
         h, g = tw * tw * (3.0 - 2.0 * tw), tl * tl * (3.0 - 2.0 * tl)
         dh = -6.0 * tw * (1.0 - tw) / (top - full_w)                    # dh/dy
         dg = -6.0 * tl * (1.0 - tl) / (top - full_l)
-        x, z = w[:, 0], w[:, 2] - axis_z
+        x, z = w[rows, 0], w[rows, 2] - axis_z
         out = w.copy()
-        out[:, 0] = x * (1.0 + kx * h)
-        out[:, 1] = y - length * g
-        out[:, 2] = axis_z + z * (1.0 + kz * h)
+        out[rows, 0] = x * (1.0 + kx * h)
+        out[rows, 1] = y - length * g
+        out[rows, 2] = axis_z + z * (1.0 + kz * h)
         if J is not None:
-            G = np.zeros((len(w), 3, 3))
+            G = np.zeros((len(rows), 3, 3))
             G[:, 0, 0] = 1.0 + kx * h
             G[:, 0, 1] = kx * x * dh
             G[:, 1, 1] = 1.0 - length * dg
             G[:, 2, 2] = 1.0 + kz * h
             G[:, 2, 1] = kz * z * dh
-            J = np.einsum("mij,mjk->mik", G, J)
+            J[rows] = np.einsum("mij,mjk->mik", G, J[rows])
         return out, J
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
