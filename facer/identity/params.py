@@ -54,12 +54,12 @@ class Param:
 #: factors, appearance parameters are pigment fractions in 0..1.
 PARAMS: tuple[Param, ...] = (
     Param("sex", -1.0, 1.0, 0.0, "global",
-          "-1 masculine .. +1 feminine: brow ridge, jaw, chin, nose, lips, eyes, head size "
-          "and forehead slope together"),
+          "-1 masculine .. +1 feminine: brow ridge, brows, jaw, chin, nose, lips, eyes, neck, "
+          "head size and forehead slope together (and the hair style random:SEED draws)"),
     Param("age", 18.0, 85.0, 30.0, "global",
           "years: from 30 on, soft-tissue sag (jowls, cheeks, brows, under the chin), thinner "
-          "lips, eye bags, nasolabial and forehead lines at rest, greying hair, thinner and "
-          "greying brows"),
+          "lips, eye bags, hooded lids, nasolabial and forehead lines at rest, greying hair, "
+          "thinner and greying brows"),
     Param("adiposity", -1.0, 1.0, 0.0, "global",
           "-1 lean .. +1 heavy: cheeks, jowls, under the chin and head width"),
     Param("head_height", 0.9, 1.1, 1.0, "global", "vertical scale of the head (factor)"),
@@ -81,10 +81,18 @@ PARAMS: tuple[Param, ...] = (
     Param("eye_size", -1.0, 1.0, 0.0, "shape", "-1 small .. +1 large eyes (eyeball and lids)"),
     Param("eye_spacing", -1.0, 1.0, 0.0, "shape", "-1 close-set .. +1 wide-set eyes"),
     Param("eye_tilt", -1.0, 1.0, 0.0, "shape", "-1 outer corners down .. +1 outer corners up"),
+    Param("lid_fold", -1.0, 1.0, 0.0, "shape",
+          "-1 deep-set, a high crease under a hollow .. +1 hooded: the fold under the brow "
+          "over the crease and an epicanthic fold over the inner corner (age and adiposity "
+          "add to it)"),
     Param("ear_size", -1.0, 1.0, 0.0, "shape",
           "-1 small .. +1 large ears (acts where the face has ear landmarks)"),
     Param("ear_protrusion", -1.0, 1.0, 0.0, "shape",
           "-1 flat .. +1 protruding ears (acts where the face has ear landmarks)"),
+    Param("neck_width", -1.0, 1.0, 0.0, "shape",
+          "-1 slender .. +1 thick neck (masculine sex, adiposity and age add to it)"),
+    Param("neck_length", -1.0, 1.0, 0.0, "shape",
+          "-1 short .. +1 long neck (feminine sex adds to it, adiposity and age take from it)"),
     Param("asymmetry", -1.0, 1.0, 0.0, "shape",
           "a mild natural asymmetry (brow, eye, mouth corner, nose tip and chin off the "
           "midline); the sign picks the side"),
@@ -97,6 +105,12 @@ PARAMS: tuple[Param, ...] = (
     Param("hair_melanin", 0.0, 1.0, 0.75, "appearance",
           "hair and brow eumelanin: 0 platinum blond .. 1 black"),
     Param("hair_red", 0.0, 1.0, 0.0, "appearance", "hair and brow pheomelanin: 0 none .. 1 red"),
+    Param("hair_length", 0.0, 1.0, 0.5, "hair",
+          "scalp hair style: 0 shaved (stubble), 0.25 close crop, 0.5 short (the built-in "
+          "face's), 1 longer (a fuller crown, over the tops of the ears, down to the nape)"),
+    Param("hair_recession", 0.0, 1.0, 0.0, "hair",
+          "0 a full hairline, 0.4 receded temples, 0.7 a bald crown, 1 bald on top (a fringe "
+          "round the sides and the back)"),
 )
 PARAM_NAMES = tuple(p.name for p in PARAMS)
 _BY_NAME = {p.name: p for p in PARAMS}
@@ -190,11 +204,18 @@ sex            = ±(0.55 + 0.3 u), the sign a fair coin
 age            = 18 + 67 · Beta(1.6, 2.4)   (median about 43, a tail to 85)
 adiposity      = 0.35 z + 0.004 (age - 40)  (heavier with age)
 head_height/_width = 1 + 0.025 z + 0.015 · max(-sex, 0)  (masculine heads larger)
-shape offsets  = 0.35 z, clipped to ±0.9 (cupid_bow too); asymmetry = 0.4 z
+shape offsets  = 0.35 z, clipped to ±0.9 (cupid_bow, lid_fold, neck_width and neck_length
+                 too); asymmetry = 0.4 z
 melanin        = uniform in one of three equally likely bands: 0.05..0.2, 0.2..0.5, 0.5..0.95
 haemoglobin    = 0.5 + 0.15 z - 0.2 (melanin - 0.3)
 iris           = 0.45 + 0.9 melanin + 0.2 z;  hair_melanin = 0.55 + 0.7 melanin + 0.2 z
 hair_red       = 0.6 + 0.2 z with probability 0.08 when melanin < 0.2, else 0
+hair_recession = masculine: with probability min(0.1 + 0.011 (age - 20), 0.8),
+                 0.2 + 0.75 (age - 20) / 60 + 0.15 z (else 0);  feminine: 0.2 (age - 50) / 35
+                 with probability 0.3 past 50 (thinning; else 0)
+hair_length    = feminine: 0.82 + 0.12 z (clipped to 0.55..1); masculine: one of shaved 0,
+                 close crop 0.25, short 0.5, longer 0.85 with probabilities 0.08, 0.32, 0.5,
+                 0.1, plus 0.05 z; longer than 0.5 only with recession under 0.5
 """
 
 
@@ -218,6 +239,9 @@ def random_identity(seed: int) -> Identity:
         v[name] = float(np.clip(0.35 * z[3 + i], -0.9, 0.9))
     v["asymmetry"] = 0.4 * z[20]
     v["cupid_bow"] = float(np.clip(0.35 * z[25], -0.9, 0.9))
+    v["lid_fold"] = float(np.clip(0.35 * z[28], -0.9, 0.9))
+    v["neck_width"] = float(np.clip(0.35 * z[29], -0.9, 0.9))
+    v["neck_length"] = float(np.clip(0.35 * z[30], -0.9, 0.9))
     band = int(u[2] * 3)
     lo, hi = ((0.05, 0.2), (0.2, 0.5), (0.5, 0.95))[min(band, 2)]
     mel = lo + (hi - lo) * u[3]
@@ -226,6 +250,20 @@ def random_identity(seed: int) -> Identity:
     v["iris"] = 0.45 + 0.9 * mel + 0.2 * z[22]
     v["hair_melanin"] = 0.55 + 0.7 * mel + 0.2 * z[23]
     v["hair_red"] = 0.6 + 0.2 * z[24] if (mel < 0.2 and u[4] < 0.08) else 0.0
+    # the hair style (drawn from the stream's spare values: the other parameters of a seed
+    # stay what they were before styles existed)
+    if sex < 0.0:
+        rec = 0.0
+        if u[5] < min(0.1 + 0.011 * (age - 20.0), 0.8):
+            rec = 0.2 + 0.75 * (age - 20.0) / 60.0 + 0.15 * z[26]
+        k = int(np.searchsorted(np.cumsum([0.08, 0.32, 0.5]), u[6]))
+        length = (0.0, 0.25, 0.5, 0.85)[k] + 0.05 * z[27]
+        if rec >= 0.5:
+            length = min(length, 0.5)
+    else:
+        rec = 0.2 * (age - 50.0) / 35.0 if (age > 50.0 and u[5] < 0.3) else 0.0
+        length = float(np.clip(0.82 + 0.12 * z[27], 0.55, 1.0))
+    v["hair_recession"], v["hair_length"] = rec, length
     clipped = {k: float(np.clip(x, _BY_NAME[k].lo, _BY_NAME[k].hi)) for k, x in v.items()}
     return Identity(clipped, f"random:{int(seed)}")
 

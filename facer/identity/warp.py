@@ -3,10 +3,11 @@
 ``W : R^3 -> R^3`` is built once per (face, identity) and applied to every point the face has
 (rest points, morph shapes, joints), so everything that coincides at rest keeps coinciding and
 non-intersecting surfaces stay apart (the warp is a diffeomorphism for parameters in range:
-its Jacobian determinant stays positive, a test checks). Three layers::
+its Jacobian determinant stays positive, a test checks). In layers::
 
     W(p) = A(p + D(p))                      D: regional displacements; A: the head's scale
     W'(p) = W(p) + b_e(p) (S_e(p) - W(p))    near each eye e: its similarity S_e
+    W''(p) = N(F(W'(p)))                     F: the lids' folds; N: the neck
 
 * Regional terms (``D``): each is a smooth anisotropic falloff ``f(p) = (1 - |q|^2 / 6)^3``,
   ``q = (p - c) / r``, zero for ``|q| >= sqrt 6`` (compact and twice differentiable, close to
@@ -21,6 +22,13 @@ its Jacobian determinant stays positive, a test checks). Three layers::
   ``1.15`` eyeball radii of its centre the warp is the similarity
   ``S_e(p) = W(c_e) + s_e R_z(±tilt) (p - c_e)`` (``s_e`` the cube root of ``det J_W(c_e)``
   times the eye-size factor), blended into ``W`` by a quintic smoothstep out to ``2.6`` radii.
+
+* Folds (``lid_fold``): about each warped eye, translations of the skin between the crease
+  and the brow (down and forward: hooded) and over the inner canthus (an epicanthic fold),
+  each falloff times a smoothstep of the distance from the eye's centre (0 within 1.22
+  eyeball radii): the eyeball and the lid on it keep their similarity.
+* Neck (``neck_width``, ``neck_length``): below the jaw, ``x, z`` scaled about the neck's
+  axis by ``1 + k h(y)`` and ``y`` lowered by ``L g(y)`` (smoothsteps from the top of the neck).
 
 Normals go through the Jacobian: ``n' = cof(J) n / |cof(J) n|`` with ``J`` analytic (each
 term's gradient, the smoothstep's gradient). Numeric only (numpy).
@@ -50,9 +58,21 @@ def age_share(age: float) -> tuple[float, float]:
                                                                           0.0, 1.0))
 
 
+#: The upper lid's fold, per unit of ``lid_fold`` (+1 hooded): (centre offset from the eye's
+#: centre, radii, displacement), cm on the built face (mirrored for the right eye): the skin
+#: between the lid's crease and the brow comes down and forward over the crease (the outer
+#: half most), and the skin over the inner canthus down and toward the eye (an epicanthic
+#: fold). Each is gated by the distance from the eye's centre (0 within 1.22 eyeball radii,
+#: full from 1.6): the lid on the eyeball and the eyeball itself do not move.
+_FOLD = (
+    ((0.35, 1.0, 0.95), (1.15, 0.45, 0.75), (0.0, -0.27, 0.13)),
+    ((-1.25, 0.2, 1.2), (0.35, 0.4, 0.5), (0.12, -0.08, 0.05)),
+)
+_FOLD_GATE = (1.22, 1.6)
+
 _OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
             "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
-            "eye_size")
+            "eye_size", "lid_fold", "neck_width", "neck_length", "brow_lift")
 
 
 def effective(identity: Identity) -> dict[str, float]:
@@ -62,21 +82,26 @@ def effective(identity: Identity) -> dict[str, float]:
     sex, adip = v["sex"], v["adiposity"]
     old, young = age_share(v["age"])
     e = dict(v)
-    e["brow_ridge"] = v["brow_ridge"] - 0.9 * sex
-    e["forehead_slope"] = v["forehead_slope"] - 0.7 * sex
-    e["cheekbones"] = v["cheekbones"] + 0.4 * sex - 0.3 * old - 0.3 * adip
-    e["jaw_width"] = v["jaw_width"] - 0.8 * sex + 0.4 * adip
-    e["jaw_angle"] = v["jaw_angle"] - 0.7 * sex
-    e["chin"] = v["chin"] - 0.6 * sex
-    e["nose_length"] = v["nose_length"] - 0.5 * sex + 0.35 * old
-    e["nose_width"] = v["nose_width"] - 0.5 * sex + 0.3 * adip + 0.2 * old
+    e["brow_ridge"] = v["brow_ridge"] - 1.1 * sex
+    e["forehead_slope"] = v["forehead_slope"] - 0.8 * sex
+    e["cheekbones"] = v["cheekbones"] + 0.5 * sex - 0.3 * old - 0.3 * adip
+    e["jaw_width"] = v["jaw_width"] - 1.1 * sex + 0.4 * adip
+    e["jaw_angle"] = v["jaw_angle"] - 0.9 * sex
+    e["chin"] = v["chin"] - 0.75 * sex
+    e["nose_length"] = v["nose_length"] - 0.6 * sex + 0.35 * old
+    e["nose_width"] = v["nose_width"] - 0.6 * sex + 0.3 * adip + 0.2 * old
     e["nose_bridge"] = v["nose_bridge"] - 0.4 * sex
     e["nose_tip"] = v["nose_tip"] + 0.25 * sex - 0.35 * old
-    e["lip_fullness"] = v["lip_fullness"] + 0.6 * sex - 0.8 * old + 0.2 * young + 0.2 * adip
+    e["lip_fullness"] = v["lip_fullness"] + 0.75 * sex - 0.8 * old + 0.2 * young + 0.2 * adip
     e["lip_width"] = v["lip_width"] + 0.1 * adip - 0.1 * sex
-    e["eye_size"] = v["eye_size"] + 0.5 * sex - 0.25 * adip
-    e["head_width"] = v["head_width"] * (1.0 - 0.03 * sex + 0.04 * adip)
+    e["eye_size"] = v["eye_size"] + 0.6 * sex - 0.25 * adip
+    e["head_width"] = v["head_width"] * (1.0 - 0.045 * sex + 0.04 * adip)
     e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
+    # feminine brows sit higher and are finer; masculine ones lower and heavier
+    e["brow_lift"] = 0.9 * sex
+    e["lid_fold"] = v["lid_fold"] + 0.4 * old + 0.15 * adip
+    e["neck_width"] = v["neck_width"] - 0.6 * sex + 0.5 * adip + 0.15 * old
+    e["neck_length"] = v["neck_length"] + 0.3 * sex - 0.25 * adip - 0.2 * old
     for name in _OFFSETS:
         e[name] = float(np.clip(e[name], -1.5, 1.5))
     e["old"], e["young"] = old, young
@@ -125,6 +150,9 @@ class IdentityWarp:
         old, adip = e["old"], e["adiposity"]
         for s, sx in sides:
             if has(f"brow_mid_{s}"):
+                bm = lm[f"brow_mid_{s}"]
+                move(off(bm, (0.3 * sx, 0.1, 0)), (1.5, 0.8, 1.3), (0, 0.16, 0), e["brow_lift"])
+                scale(bm, (1.7, 0.55, 1.3), bm, (0, -0.3, 0), e["brow_lift"])
                 move(off(lm[f"brow_mid_{s}"], (0, 0.1, -0.3)), (1.6, 0.7, 1.4), (0, 0.05, 0.45),
                      e["brow_ridge"])
             if has(f"cheekbone_{s}"):
@@ -216,6 +244,29 @@ class IdentityWarp:
             th = sign * 0.14 * e["eye_tilt"]
             R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
             self._eye.append((c, self._plain(c[None])[0], k * R, 1.15 * radius, 2.6 * radius))
+        # the neck (below the jaw), in the warped face: its width and length
+        self._neck = None
+        if e["neck_width"] != 0.0 or e["neck_length"] != 0.0:
+            cy, (_, sy, sz) = self._centre[1], self._scale
+            y_top = cy + sy * (-10.0 * u - cy)      # under the jaw (the built face's -10 cm)
+            self._neck = ((0.12 * e["neck_width"], 0.08 * e["neck_width"]),
+                          1.2 * u * e["neck_length"], -0.8 * u * sz, y_top,
+                          y_top - 4.0 * u * sy, y_top - 6.0 * u * sy)
+        # the upper lids' fold, about each warped eye (its scale; the eyeball stays put)
+        self._folds = []
+        for (s, sign), (c, wc, M, r0, _) in zip([x for x in sides if x[0] in self.eyes],
+                                                 self._eye):
+            amount = e["lid_fold"]
+            if amount == 0.0:
+                continue
+            kk = float(np.cbrt(np.linalg.det(M)))
+            radius = r0 / 1.15
+            for offset, radii, v in _FOLD:
+                off = np.array(offset) * (sign, 1.0, 1.0)
+                vv = np.array(v) * (sign, 1.0, 1.0)
+                self._folds.append((wc + kk * off, 1.0 / (kk * np.array(radii)),
+                                    kk * amount * vv, wc, kk * _FOLD_GATE[0] * radius,
+                                    kk * _FOLD_GATE[1] * radius))
 
     def numeric_jacobian(self, points: np.ndarray, h: float = 1e-4) -> np.ndarray:
         """(N, 3, 3) Jacobian by central differences (a check of :meth:`jacobian`)."""
@@ -295,7 +346,56 @@ class IdentityWarp:
                 J[near] += (b[:, None, None] * (M[None] - J[near])
                             + gap[:, :, None] * grad_b[:, None, :])
             w[near] += b[:, None] * gap
+        for c, ir, v, centre, ra, rb in self._folds:
+            near = np.flatnonzero(np.abs(w[:, 0] - c[0]) < _SUPPORT / ir[0])
+            qn = (w[near] - c) * ir
+            r2 = np.einsum("ij,ij->i", qn, qn)
+            inside = r2 < _SUPPORT2
+            near, qn, r2 = near[inside], qn[inside], r2[inside]
+            if not len(near):
+                continue
+            a = 1.0 - r2 / _SUPPORT2
+            f = a * a * a
+            rel = w[near] - centre
+            dist = np.maximum(np.linalg.norm(rel, axis=1), 1e-12)
+            t = np.clip((dist - ra) / (rb - ra), 0.0, 1.0)
+            g = t * t * (3.0 - 2.0 * t)
+            if jac:
+                grad_f = qn * ((-6.0 / _SUPPORT2) * a * a)[:, None] * ir
+                grad_g = (6.0 * t * (1.0 - t) / (rb - ra) / dist)[:, None] * rel
+                grad = g[:, None] * grad_f + f[:, None] * grad_g           # (m, 3)
+                J[near] += v[None, :, None] * np.einsum("mj,mjk->mk", grad, J[near])[:, None, :]
+            w[near] += (f * g)[:, None] * v
+        if self._neck is not None:
+            w, J = self._neck_stage(w, J)
         return (w, J) if jac else w
+
+    def _neck_stage(self, w: np.ndarray, J):
+        """The neck's width and length (below the jaw): ``x, z`` scaled about the neck's axis
+        by ``1 + k h(y)``, ``y`` lowered by ``L g(y)`` (h, g smoothsteps from the top of the
+        neck down)."""
+        (kx, kz), length, axis_z, top, full_w, full_l = self._neck
+        rows = np.flatnonzero(w[:, 1] < top)           # only the neck moves
+        y = w[rows, 1]
+        tw = np.clip((top - y) / (top - full_w), 0.0, 1.0)
+        tl = np.clip((top - y) / (top - full_l), 0.0, 1.0)
+        h, g = tw * tw * (3.0 - 2.0 * tw), tl * tl * (3.0 - 2.0 * tl)
+        dh = -6.0 * tw * (1.0 - tw) / (top - full_w)                    # dh/dy
+        dg = -6.0 * tl * (1.0 - tl) / (top - full_l)
+        x, z = w[rows, 0], w[rows, 2] - axis_z
+        out = w.copy()
+        out[rows, 0] = x * (1.0 + kx * h)
+        out[rows, 1] = y - length * g
+        out[rows, 2] = axis_z + z * (1.0 + kz * h)
+        if J is not None:
+            G = np.zeros((len(rows), 3, 3))
+            G[:, 0, 0] = 1.0 + kx * h
+            G[:, 0, 1] = kx * x * dh
+            G[:, 1, 1] = 1.0 - length * dg
+            G[:, 2, 2] = 1.0 + kz * h
+            G[:, 2, 1] = kz * z * dh
+            J[rows] = np.einsum("mij,mjk->mik", G, J[rows])
+        return out, J
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         """Warped points: (N, 3) -> (N, 3) float64."""

@@ -218,3 +218,112 @@ def test_identity_travels_with_a_gltf_export(base, tmp_path):
 
     back = load_gltf(path)  # a facer re-import is the same person
     assert back.identity.name == "random:5" and back.identity.values == face.identity.values
+
+
+def test_au26_and_au27_keep_the_teeth_out_of_the_lips_of_every_identity(base, people):
+    """The jaw opens on every identity without a tooth passing through the lips, the skin round
+    the mouth or the mouth's lining (each tooth's superellipsoid carried to the identity's open
+    jaw by its vertices' affine map: no such point inside, ``sum |q / r|^3.2 > 1``)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "face"))
+    from face_helpers import tooth_clearances
+
+    from facer.face.build import geometry_of
+
+    g = geometry_of(base)
+    teeth = np.concatenate([part_vertices(base, "teeth_upper"),
+                            part_vertices(base, "teeth_lower")])
+    lining = next(index for decal, index in g.decals if decal.part == "mouth")
+    skin = base.mesh.part_vertices("skin")
+    p0 = base.mesh.points
+    near = skin[(np.abs(p0[skin, 0]) < 4.0) & (np.abs(p0[skin, 1] - g.mouth.y_mid) < 3.0)
+                & (p0[skin, 2] > g.mouth.z_front - 4.0)]
+    soft = np.concatenate([near, part_vertices(base, "lips"), lining])
+    # on the built-in face at rest the carried frames are the built ones
+    built = tooth_clearances(g.mouth, p0[soft])
+    carried = tooth_clearances(g.mouth, p0[soft], (p0[teeth], p0[teeth]))
+    assert np.allclose([c for _, c in built], [c for _, c in carried], rtol=1e-6)
+    for face in people:
+        for aus in ({"AU26": 1.0}, {"AU27": 1.0}, {"AU26": 0.5}, {"AU25": 1.0, "AU26": 1.0}):
+            p = _au(face, aus)
+            carried = (p0[teeth], p[teeth])
+            for x, clearance in tooth_clearances(g.mouth, p[soft], carried):
+                assert clearance > 1.0, (face.identity.name, aus, f"x={x:.2f}", clearance)
+
+
+@pytest.mark.parametrize("fold", [-1.0, 1.0])
+def test_the_lid_fold_shapes_the_lid_and_the_lids_still_close(base, fold):
+    """lid_fold at its extremes (with age and adiposity adding to it): the skin between the
+    crease and the brow comes down (hooded) or goes up and back (deep-set); the warp stays a
+    diffeomorphism with its analytic Jacobian; AU43 still closes the lids, AU5 still opens
+    them, and no lid enters the eyeball."""
+    spec = f"lid_fold={fold},age={85 if fold > 0 else 18},adiposity={fold}"
+    w = warp_of(base, parse_spec(spec))
+    p = base.mesh.points
+    assert np.linalg.det(w.jacobian(p)).min() > 0.3
+    sample = p[:: 7]
+    assert np.abs(w.jacobian(sample) - w.numeric_jacobian(sample)).max() < 1e-5
+    plain = warp_of(base, parse_spec(f"age={85 if fold > 0 else 18},adiposity={fold}"))
+    face = apply_identity(base, parse_spec(spec))
+    centres = eye_centres(face)
+    skin = face.mesh.part_vertices("skin")
+    rest = face.evaluate(None).points[0].astype(np.float64)
+    for side in "LR":
+        c, r = centres[side]
+        lid = base.mesh.points[base.landmarks[f"lid_upper_{side}"]]
+        brow = base.mesh.points[base.landmarks[f"brow_mid_{side}"]]
+        fold_zone = skin[(np.abs(p[skin, 0] - lid[0]) < 0.6) & (p[skin, 1] > lid[1] + 0.5)
+                         & (p[skin, 1] < brow[1] - 0.4) & (p[skin, 2] > lid[2] - 0.4)]
+        dy = (w(p[fold_zone]) - plain(p[fold_zone]))[:, 1]
+        assert (dy.min() < -0.07) if fold > 0 else (dy.max() > 0.07), (side, dy.min(), dy.max())
+        up, lo = eye_slit_vertices(base, side)
+        shut = _au(face, {"AU43": 1.0})
+        gap0 = np.linalg.norm(rest[up] - rest[lo], axis=1).max()
+        assert np.linalg.norm(shut[up] - shut[lo], axis=1).max() < 0.02 * gap0
+        wide = _au(face, {"AU5": 1.0})
+        assert np.linalg.norm(wide[up] - wide[lo], axis=1).max() > gap0 + 0.1
+        radius = np.linalg.norm(face.mesh.points[part_vertices(base, f"eye_{side}")] - c,
+                                axis=1).max()
+        for pts in (rest, shut, wide, _au(face, {"AU43": 0.5})):
+            assert np.linalg.norm(pts[skin] - c, axis=1).min() >= radius - 1e-3, side
+
+
+def test_the_neck_varies_below_the_jaw_and_the_head_joint_stays(base):
+    """neck_width scales the neck about its axis below the jaw, neck_length lowers its base;
+    the head above the jaw, the head and jaw joints stay where the rest of the identity puts
+    them, and skinning at rest is still the identity; sex and adiposity drive the neck too."""
+    p = base.mesh.points
+    skin = base.mesh.part_vertices("skin")
+    neck = skin[p[skin, 1] < -15.0]
+    head = np.flatnonzero(p[:, 1] > -7.0)
+    names = base.skeleton.names
+
+    def width(face):
+        q = face.mesh.points[neck]
+        return np.ptp(q[:, 0])
+
+    w0 = width(base)
+    thick = apply_identity(base, parse_spec("neck_width=1"))
+    slender = apply_identity(base, parse_spec("neck_width=-1"))
+    assert width(thick) > 1.08 * w0 and width(slender) < 0.92 * w0
+    long = apply_identity(base, parse_spec("neck_length=1"))
+    assert long.mesh.points[neck, 1].min() < p[neck, 1].min() - 1.0
+    for face in (thick, slender, long):
+        assert np.abs(face.mesh.points[head] - p[head]).max() < 1e-9
+        world = face.skeleton.bind_world()[:, :3, 3]
+        base_world = base.skeleton.bind_world()[:, :3, 3]
+        for j in ("head", "jaw", "eye_L", "eye_R"):
+            assert np.allclose(world[names.index(j)], base_world[names.index(j)], atol=1e-9)
+        rest = face.evaluate(None).points[0]
+        assert np.abs(rest - face.mesh.points).max() < 1e-4
+        turned = face.evaluate(face.au_map.to_pose({"AU51": 1.0}, face.dofs)).points[0]
+        assert np.all(np.isfinite(turned)) and np.abs(turned - rest).max() > 0.5
+    w = warp_of(base, parse_spec("neck_width=1,neck_length=1,adiposity=1,sex=-1,age=85"))
+    assert np.linalg.det(w.jacobian(p)).min() > 0.3
+    sample = p[:: 7]
+    assert np.abs(w.jacobian(sample) - w.numeric_jacobian(sample)).max() < 1e-5
+    man = apply_identity(base, parse_spec("sex=-1,adiposity=0.5"))
+    woman = apply_identity(base, parse_spec("sex=1"))
+    assert width(man) > 1.1 * width(woman)
