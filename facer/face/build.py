@@ -41,6 +41,7 @@ from facer.face import au as au_mod
 from facer.face import eyes as eyes_mod
 from facer.face import mouth as mouth_mod
 from facer.face.assembly import FaceGeometry, assemble
+from facer.face.decals import brow_centre
 from facer.face.muscles import MUSCLES, Blob, Context, Muscle, evaluate
 from facer.face.sculpt import EYE_CENTRES, to_design
 from facer.morph import Combination, InBetween, MorphSet, MorphTarget
@@ -277,7 +278,7 @@ def _nearest(points: np.ndarray, candidates: np.ndarray, target) -> int:
 def _brow_line(ax: np.ndarray) -> np.ndarray:
     """Height of the eyebrow's centre at |x| (cm), as drawn by ``decals.brow_outline``."""
     t = np.clip((ax - 1.15) / 3.85, 0.0, 1.0)
-    return 2.5 + 0.38 * np.sin(np.pi * t ** 0.8) - 0.12 * t
+    return brow_centre(t)
 
 
 def _parts_and_landmarks(g: FaceGeometry):

@@ -107,13 +107,20 @@ def grid_triangles(rows: int, cols: int) -> np.ndarray:
                            np.stack([a, c, d], -1).reshape(-1, 3)])
 
 
+def brow_centre(t: np.ndarray) -> np.ndarray:
+    """Height (cm) of the eyebrow's centre line at t = 0 (its head, x = 1.15 cm) .. 1 (its
+    tail, x = 5.0 cm). The head sits lowest and the tail above it, the arch's peak two thirds
+    out: a head higher than the tail draws the oblique brow of sadness at rest."""
+    return 2.2 + 0.26 * np.sin(np.pi * t ** 1.2) + 0.16 * t
+
+
 def brow_outline(cols: int = 40, rows: int = 6):
     """(rows * cols, 2) xy points of the left eyebrow, columns from the inner head to the tail,
     rows from the lower edge up; and the triangles. Mirror x for the right brow."""
     t = np.linspace(0.0, 1.0, cols)
     x = 1.15 + 3.85 * t
-    centre = 2.5 + 0.38 * np.sin(np.pi * t ** 0.8) - 0.12 * t
-    thick = (0.62 - 0.34 * t) * np.sqrt(np.clip(t / 0.05, 0.0, 1.0)) * (1.0 - t) ** 0.25
+    centre = brow_centre(t)
+    thick = (0.5 - 0.24 * t) * np.sqrt(np.clip(t / 0.05, 0.0, 1.0)) * (1.0 - t) ** 0.25
     thick = np.maximum(thick, 0.02)
     s = np.linspace(-0.5, 0.5, rows)
     # the lower edge is straighter than the upper, the head a little lower

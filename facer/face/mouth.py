@@ -69,7 +69,14 @@ def inward(points: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
 
 
-def level_corners(points: np.ndarray, frame: MouthFrame, drop: float = 0.08) -> np.ndarray:
+#: How far (cm) the mouth corners sit below the middle of the slit at rest: negative, a
+#: little above it (a relaxed mouth's corners are level; corners lower than the middle
+#: read as a frown).
+REST_CORNER_DROP = -0.04
+
+
+def level_corners(points: np.ndarray, frame: MouthFrame,
+                  drop: float = REST_CORNER_DROP) -> np.ndarray:
     """(n, 3) offsets that bring the mouth corners level with the middle of the slit.
 
     The slit is a row of the grid, which curves up toward the corners; the lips around it
