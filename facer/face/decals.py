@@ -120,7 +120,7 @@ def brow_outline(cols: int = 40, rows: int = 6):
     t = np.linspace(0.0, 1.0, cols)
     x = 1.15 + 3.85 * t
     centre = brow_centre(t)
-    thick = (0.5 - 0.24 * t) * np.sqrt(np.clip(t / 0.05, 0.0, 1.0)) * (1.0 - t) ** 0.25
+    thick = (0.8 - 0.36 * t) * np.sqrt(np.clip(t / 0.05, 0.0, 1.0)) * (1.0 - t) ** 0.25
     thick = np.maximum(thick, 0.02)
     s = np.linspace(-0.5, 0.5, rows)
     # the lower edge is straighter than the upper, the head a little lower

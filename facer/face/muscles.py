@@ -474,12 +474,12 @@ MUSCLES: tuple[Muscle, ...] = (
            Compound((
                # the corners up, out and back along the muscle's line (the lips stretch back
                # over the teeth)
-               LinearMuscle((5.6, -1.2, 4.2), (2.35, -6.7, 7.9), 1.75, zone=17.0, fall=1.5,
-                            tangential=0.15, bulge=0.3),
+               LinearMuscle((5.6, -1.2, 4.2), (2.35, -6.7, 7.9), 2.1, zone=17.0, fall=1.5,
+                            tangential=0.15, bulge=0.12),
                # the cheek and the infraorbital triangle pushed up (the malar fat bunches
                # under the eye; the nasolabial fold deepens in front of it)
-               LinearMuscle((4.9, 0.6, 6.6), (3.3, -2.7, 8.1), 0.7, zone=35.0, fall=1.6,
-                            tangential=0.6, bulge=0.22),
+               LinearMuscle((4.9, 0.6, 6.6), (3.3, -2.7, 8.1), 0.85, zone=35.0, fall=1.6,
+                            tangential=0.6, bulge=0.3),
                LinearMuscle((2.7, -0.5, 8.4), (2.45, -3.5, 8.7), 0.6, zone=30.0, fall=1.0,
                             tangential=0.6, bulge=0.12),
            )),
