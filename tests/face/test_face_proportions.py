@@ -225,3 +225,46 @@ def test_corners_pulled_back_stay_out_of_the_teeth(face, au_frame, code):
     p = p_all[np.concatenate([face.mesh.part_vertices("skin"), lining])]
     for x, clearance in tooth_clearances(g.mouth, p):
         assert clearance > 1.0, f"{code}: skin inside the tooth at x={x:.2f}"
+
+
+# ------------------------------------------------------------------------------------------
+# what reads as an expression at rest and in a smile
+
+
+def test_at_rest_the_mouth_corners_are_level_with_the_middle_of_the_slit(face, rest):
+    """Corners lower than the middle of the slit read as a frown (they were 0.8 mm below):
+    at rest they sit level, within a millimetre above it."""
+    lm = face.landmarks
+    mid = 0.5 * (rest[lm["stomion_upper"], 1] + rest[lm["stomion_lower"], 1])
+    for side in "LR":
+        assert 0.0 <= rest[lm[f"lip_corner_{side}"], 1] - mid < 0.1
+
+
+def test_at_rest_the_brow_rises_from_its_head_to_its_tail(face, rest):
+    """A brow whose head sits above its tail is the oblique brow of sadness (it was 0.2 cm
+    above it): at rest the head is lowest, the arch peaks further out and the tail ends above
+    the head. Measured on the brow decal's outline (the mean height of each tenth of its
+    length), both sides."""
+    brows = np.unique(face.mesh.triangles[face.mesh.parts["brows"]])
+    for sign in (1.0, -1.0):
+        v = brows[sign * rest[brows, 0] > 0.0]
+        x, y = np.abs(rest[v, 0]), rest[v, 1]
+        edges = np.linspace(x.min(), x.max(), 11)
+        band = np.array([y[(x >= a) & (x <= b)].mean() for a, b in zip(edges[:-1], edges[1:])])
+        head, tail, peak = band[0], band[-1], int(np.argmax(band))
+        assert head < tail and head < band.max() - 0.2
+        assert 3 <= peak <= 7
+
+
+def test_the_smile_lifts_and_widens_the_mouth(face, rest, au_frame):
+    """At the happiness preset's intensity (12D) the corners rise more than 0.12 E and the
+    mouth widens by more than 0.13 E (they rose 0.114 E and widened 0.118 E, and the smile
+    read as a smirk); AU6 narrows the eye from below by more than 0.06 E (it was 0.052 E)."""
+    lm = face.landmarks
+    p = au_frame("6C+12D").points[0].astype(np.float64)
+    d = (p - rest) / E
+    for side in "LR":
+        assert d[lm[f"lip_corner_{side}"], 1] > 0.12
+    width = lambda q: q[lm["lip_corner_L"], 0] - q[lm["lip_corner_R"], 0]  # noqa: E731
+    assert (width(p) - width(rest)) / E > 0.13
+    assert (_gap(face, au_frame("6").points[0].astype(np.float64)) - _gap(face, rest)) / E < -0.06
