@@ -67,7 +67,8 @@ def rest_wrinkle(face: Character, identity: Identity) -> np.ndarray:
     blobs = []
     if "brow_inner_L" in lm and "brow_inner_R" in lm:
         g = (lm["brow_inner_L"] + lm["brow_inner_R"]) / 2
-        blobs.append((g + (0, 2.0, -0.5), (3.8, 1.4, 2.5), 1.0))
+        # the forehead's lines 2.3 cm above the brows' heads (which sit lowest on the brow)
+        blobs.append((g + (0, 2.3, -0.5), (3.8, 1.4, 2.5), 1.0))
         blobs.append((g + (0, 0.2, 0.0), (0.6, 0.6, 1.0), 0.6))
     for s, sx in (("L", 1.0), ("R", -1.0)):
         if f"nose_wing_{s}" in lm and f"lip_corner_{s}" in lm:
