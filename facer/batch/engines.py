@@ -105,44 +105,79 @@ def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, ga
         raise
 
 
+#: Dask settings of the LocalCluster's workers (measured, bench/batch.py and docs/batch.md):
+#: the statistical profiler samples the task thread every 10 ms and the event-loop health
+#: check wakes every 20 ms; in a worker rendering items they cost its event loop 28-34 ms of
+#: CPU per item (and the GIL hand-overs with the rendering thread), ~30 % of an item. Without
+#: them an item costs the CPU it costs in a pool worker.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1s"}
+
+
 @contextlib.contextmanager
-def _without_malloc_trim():
-    """Dask's nannies start workers with ``MALLOC_TRIM_THRESHOLD_`` set (its
-    ``distributed.nanny.pre-spawn-environ``), which turns off glibc's adaptive mmap threshold:
-    every large temporary of a frame is then mapped and zeroed afresh, and an item rendered
-    1.3-1.6x slower than in a pool worker here. The LocalCluster's workers start without it."""
+def _local_cluster_config():
+    """The Dask configuration the LocalCluster's nannies and workers start with:
+    :data:`WORKER_CONFIG`, and no ``MALLOC_TRIM_THRESHOLD_`` in the workers' environment.
+    Dask's nannies set it (``distributed.nanny.pre-spawn-environ``); it turns off glibc's
+    adaptive mmap threshold: every large temporary of a frame is then mapped and zeroed
+    afresh, and an item rendered 1.3-1.6x slower than in a pool worker here."""
     import dask
 
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
     environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ, **WORKER_CONFIG}):
         yield
+
+
+
+def local_cluster(workers: int):
+    """The ``LocalCluster`` of the dask engine: ``workers`` single-threaded worker processes on
+    127.0.0.1, no dashboard, no memory limit, started with :func:`worker_environment` and
+    :func:`_local_cluster_config`."""
+    import logging
+
+    from dask.distributed import LocalCluster
+
+    with worker_environment(workers), _local_cluster_config():
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            host="127.0.0.1", dashboard_address=None,
+                            silence_logs=logging.ERROR, memory_limit=0)
+
+
+def _connect(scheduler: str):
+    """A ``Client`` of the scheduler at ``scheduler``, or a FacerError that names the option
+    and the address, within Dask's connect timeout (``distributed.comm.timeouts.connect``,
+    30 s by default; ``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s`` shortens it)."""
+    import dask
+    from dask.distributed import Client
+
+    timeout = dask.config.get("distributed.comm.timeouts.connect")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except ValueError as err:
+        raise FacerError(f"--scheduler: expected a Dask scheduler address such as "
+                         f"tcp://HOST:8786, got {scheduler!r} ({err})") from None
+    except OSError as err:
+        raise FacerError(f"--scheduler {scheduler}: no Dask scheduler answered within "
+                         f"{timeout} ({err}); start one (dask scheduler) or check the address "
+                         f"(the wait is distributed.comm.timeouts.connect)") from None
 
 
 def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
              scheduler: str | None, gather: bool, on_result: Callable) -> None:
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, as_completed
     except ImportError:
         raise FacerError("the dask engine needs dask.distributed, which is not installed: "
                          "pip install 'facer[dask]'") from None
-    import logging
-
     from facer.batch.worker import render_chunk
 
     target = None if gather else out
     with contextlib.ExitStack() as stack:
         if scheduler:
-            try:
-                client = stack.enter_context(Client(scheduler, timeout="20s"))
-            except OSError as err:
-                raise FacerError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
-                                 f"({err})") from None
+            client = stack.enter_context(_connect(scheduler))
         else:
-            with worker_environment(workers), _without_malloc_trim():
-                cluster = stack.enter_context(LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                    dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0))
+            cluster = stack.enter_context(local_cluster(workers))
             client = stack.enter_context(Client(cluster))
         futures = [client.submit(render_chunk, sweep, chunk, target, pure=False)
                    for chunk in chunks]

@@ -184,19 +184,28 @@ def test_dry_run_counts_and_estimates_without_writing(tiny_sweep, reference, tmp
     assert (done.done, done.to_render, done.bytes) == (4, 0, 0)
 
 
-def test_local_cluster_workers_start_without_dasks_malloc_trim_threshold():
+def test_local_cluster_workers_start_lean():
     """Dask's nannies set MALLOC_TRIM_THRESHOLD_ for the workers they start, which makes every
-    frame's large temporaries fresh mmaps (items 1.3-1.6x slower): the LocalCluster facer
-    starts leaves it out, and the user's configuration is back afterwards."""
+    frame's large temporaries fresh mmaps (items 1.3-1.6x slower), and its workers run a
+    sampling profiler and a 20 ms event-loop tick (~30 % of an item's CPU): the LocalCluster
+    facer starts leaves them out, and the user's configuration is back afterwards."""
     import dask
     import dask.distributed  # noqa: F401  (loads the distributed.* configuration)
 
-    from facer.batch.engines import _without_malloc_trim
+    from facer.batch.engines import WORKER_CONFIG, _local_cluster_config
 
     before = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
     assert "MALLOC_TRIM_THRESHOLD_" in before  # dask's default, which this guards against
-    with _without_malloc_trim():
+    profile = dask.config.get("distributed.worker.profile.enabled")
+    tick = dask.config.get("distributed.admin.tick.interval")
+    with _local_cluster_config():
         inside = dask.config.get("distributed.nanny.pre-spawn-environ")
         assert "MALLOC_TRIM_THRESHOLD_" not in inside
         assert {k: v for k, v in before.items() if k != "MALLOC_TRIM_THRESHOLD_"} == inside
+        assert dask.config.get("distributed.worker.profile.enabled") is False
+        assert dask.config.get("distributed.admin.tick.interval") == "1s"
+        for key, value in WORKER_CONFIG.items():
+            assert dask.config.get(key) == value
     assert dask.config.get("distributed.nanny.pre-spawn-environ") == before
+    assert dask.config.get("distributed.worker.profile.enabled") == profile
+    assert dask.config.get("distributed.admin.tick.interval") == tick
