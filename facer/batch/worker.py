@@ -39,6 +39,8 @@ import numpy as np
 from facer.batch.items import Item
 from facer.batch.labels import AUReader, camera_labels, head_pose, round_floats
 from facer.batch.sweep import Sweep, parse_point
+from facer.renderdofs import DEFAULTS as _RENDER_DEFAULTS
+from facer.renderdofs import RENDER_DOF_NAMES, render_values, with_render_dofs
 
 __all__ = ["render_chunk", "render_item", "auto_resolution", "face_resolution",
            "write_files", "clear_caches"]
@@ -126,7 +128,8 @@ def _kept(sweep: Sweep, spec: str) -> tuple[_Kept, dict]:
             label = {"resolution": res}
         label.update(vertices=int(face.mesh.n_vertices),
                      triangles=int(len(face.mesh.triangles)))
-        kept = _FACES[key] = _Kept(face, label)
+        # clips may key the lights, the skin's tint and the camera, as in facer play
+        kept = _FACES[key] = _Kept(with_render_dofs(face), label)
         while len(_FACES) > KEEP_FACES:
             _FACES.popitem(last=False)[1].close()
     else:
@@ -248,6 +251,14 @@ def _view(scene) -> tuple[np.ndarray, float]:
     return V, float(cam.GetViewAngle())
 
 
+def _camera(scene) -> tuple[dict, np.ndarray, np.ndarray]:
+    """The ``camera`` label of the scene's camera as it is aimed now, and its ``R``, ``t``."""
+    V, angle = _view(scene)
+    az, el, _ = scene.aimed
+    cam = camera_labels(V, angle, scene.size, az, el)
+    return cam, np.array(cam["extrinsics"]["R"]), np.array(cam["extrinsics"]["t"])
+
+
 def _frame_labels(face, scene, frame, i, resolved_row, reader, requested, R, t,
                   depth) -> dict:
     from facer.render.masks import visible
@@ -276,12 +287,8 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
     face = kept.face
     size = sweep.size
     scene, masks = _scene(sweep, kept, size)
-    az, el = parse_camera(item.camera)
-    scene.set_camera((az, el))
-    V, angle = _view(scene)
-    cam = camera_labels(V, angle, size, az, el)
-    R = np.array(cam["extrinsics"]["R"])
-    t = np.array(cam["extrinsics"]["t"])
+    scene.set_camera(parse_camera(item.camera))
+    cam, R, t = _camera(scene)
     values, aus, extra, clip = _expression(sweep, kept, item.expression)
     reader = _reader(kept)
     label: dict = {"id": item.id, "index": item.index,
@@ -297,6 +304,7 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
         resolved = face.pose_values(values)
         frame = face.evaluate(values)
         image = scene.render(frame)
+        cam, R, t = _camera(scene)  # as drawn (a pose's camera render DOFs re-aim it)
         files[f"images/{item.id}.png"] = _png(image, sweep.png_compression)
         if masks is not None:
             ids, depth = masks.render(frame)
@@ -310,7 +318,7 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
         label.update(identity=ident, **per, **extra, camera=cam, render=render)
     else:
         files.update(_render_clip(sweep, item, face, scene, masks, values, aus, clip, reader,
-                                  R, t, label))
+                                  label))
         label.update(identity=ident, **extra, camera=cam, render=render)
         label["frames"] = label.pop("frames")  # per-frame labels last
     files[f"labels/{item.id}.json"] = (json.dumps(round_floats(label), separators=(",", ":"))
@@ -318,8 +326,11 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
     return files
 
 
-def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader, R, t,
+def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader,
                  label) -> dict[str, bytes]:
+    """The clip's video and masks; per-frame labels go into ``label["frames"]``, each with
+    the camera that frame was drawn from (a clip's camera render DOFs move it) and the render
+    DOFs the clip moves off their defaults (``render_dofs``)."""
     from facer.render.masks import mask_png
     from facer.render.video import VideoWriter
 
@@ -342,6 +353,8 @@ def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader, R, 
         resolved = face.pose_values(raw)
         requested = None if reader is None else s[:, None] * reader.requested(aus)[None]
     frames = face.evaluate(resolved)
+    look, _ = render_values(frames)                       # (T, R) as the scene draws them
+    moved = [j for j in range(len(RENDER_DOF_NAMES)) if np.any(look[:, j] != _RENDER_DEFAULTS[j])]
     files: dict[str, bytes] = {}
     per_frame = []
     with tempfile.TemporaryDirectory(prefix="facer-batch-") as tmp:
@@ -355,8 +368,12 @@ def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader, R, 
                 else:
                     depth = scene.depth()
                 req = None if requested is None else requested[i]
+                cam, R, t = _camera(scene)
                 per = _frame_labels(face, scene, frames, i, resolved[i], reader, req, R, t,
                                     depth)
+                per["camera"] = cam
+                if moved:
+                    per["render_dofs"] = {RENDER_DOF_NAMES[j]: float(look[i, j]) for j in moved}
                 per_frame.append({"frame": i, "t": float(times[i]), **per})
         video_bytes = target.read_bytes()
     out = {f"clips/{item.id}.mp4": video_bytes, **files}

@@ -459,6 +459,12 @@ class Scene:
         self._behind = self._backdrop_at = float((view.position - view.backdrop[0])
                                                  @ self._view_axis)
 
+    @property
+    def aimed(self) -> tuple[float, float, float]:
+        """``(azimuth, elevation, distance scale)`` the camera is aimed from now: the angles of
+        :meth:`set_camera` plus the camera render DOFs of the last frame drawn."""
+        return self._aimed
+
     def project(self, points: np.ndarray) -> np.ndarray:
         """Pixel positions of world ``points (N, 3)`` in the returned images: ``(N, 2)``
         as (column, row), row 0 at the top."""
