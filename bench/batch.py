@@ -1,12 +1,16 @@
-"""facer batch: items per second on 1 and 2 local workers and on Dask with 2 workers, the
-per-item cost against one bare in-process render, and the face resolution matched to the
-image against the default one (picture difference and speed).
+"""facer batch: items per second on 1 and 2 local workers and on Dask with 2 workers, what an
+item costs inside a pool worker and inside a Dask worker, the per-item cost against one bare
+in-process render, and the face resolution matched to the image against the default one
+(picture difference and speed).
 
     python bench/batch.py [--items 48] [--size 256]
 
 Every figure comes from this one run. "steady" rates leave out the workers' start-up (process
 start, imports, building the face and its scene): they count the items finished after the
-first quarter; "wall" rates include it.
+first quarter; "wall" rates include it. On a machine other work shares, rates move with the
+load from one run to the next; the CPU an item costs inside a worker (all its threads: the
+rendering one, Mesa's rasteriser threads, and for Dask its event loop) moves much less, and
+tells the engines apart.
 """
 
 from __future__ import annotations
@@ -50,6 +54,90 @@ def run(sweep, engine: str, workers: int, root: Path) -> tuple[float, float]:
     span = clock.times[-1] - clock.times[k]
     steady = (n - 1 - k) / span if span > 0 else float("nan")
     return wall, steady
+
+
+def worker_cost(sweep, items, warm: int = 4) -> dict:
+    """In a worker process, render ``items`` in turn: per item after the first ``warm``, the
+    median wall time and the mean CPU time of the whole process and of its threads other
+    than this one and Mesa's rasteriser threads (for a Dask worker: its event loop), in ms.
+    Thread times come from /proc (Linux); without it that figure is NaN."""
+    import glob
+    import os
+    import threading
+
+    import numpy as np
+
+    from facer.batch import worker
+
+    def threads_cpu() -> dict[tuple[int, str], float]:
+        out = {}
+        for task in glob.glob("/proc/self/task/*"):
+            try:
+                with open(f"{task}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                with open(f"{task}/comm") as f:
+                    comm = f.read().strip()
+            except OSError:
+                continue
+            ticks = int(fields[11]) + int(fields[12])          # utime + stime
+            out[(int(task.rsplit("/", 1)[1]), comm)] = ticks / os.sysconf("SC_CLK_TCK")
+        return out
+
+    me = threading.get_native_id()
+    walls, c0, s0 = [], 0.0, {}
+    for k, it in enumerate(items):
+        if k == warm:
+            c0, s0 = time.process_time(), threads_cpu()
+        start = time.perf_counter()
+        worker.render_item(sweep, it)
+        if k >= warm:
+            walls.append(time.perf_counter() - start)
+    n = max(1, len(items) - warm)
+    cpu = (time.process_time() - c0) / n
+    s1 = threads_cpu()
+    other = sum(v - s0.get(key, 0.0) for key, v in s1.items()
+                if key[0] != me and not key[1].startswith("llvmpipe"))
+    return {"wall": 1000 * float(np.median(walls)), "cpu": 1000 * cpu,
+            "other": 1000 * other / n if s1 else float("nan"),
+            "thread": threading.current_thread().name}
+
+
+def engine_costs(sweep, items) -> dict[str, list[dict]]:
+    """:func:`worker_cost` in each of 2 pool workers (started as the local engine starts
+    them) and in each of 2 Dask workers of the engine's LocalCluster, and of one started with
+    Dask's own worker settings (profiler, 20 ms tick) for comparison."""
+    import multiprocessing
+
+    from facer.batch import engines
+
+    out: dict[str, list[dict]] = {}
+    ctx = multiprocessing.get_context("spawn")
+    with engines.worker_environment(2):
+        pool = ctx.Pool(2)
+    try:
+        jobs = [pool.apply_async(worker_cost, (sweep, items)) for _ in range(2)]
+        out["local pool"] = [j.get() for j in jobs]
+    finally:
+        pool.terminate()
+        pool.join()
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        return out
+    lean = dict(engines.WORKER_CONFIG)
+    for name, config in (("dask, facer's settings", lean), ("dask, Dask's defaults", {})):
+        engines.WORKER_CONFIG.clear()
+        engines.WORKER_CONFIG.update(config)
+        try:
+            with engines.local_cluster(2) as cluster, Client(cluster) as client:
+                names = list(client.scheduler_info()["workers"])
+                futures = [client.submit(worker_cost, sweep, items, pure=False, workers=[w])
+                           for w in names]
+                out[name] = client.gather(futures)
+        finally:
+            engines.WORKER_CONFIG.clear()
+            engines.WORKER_CONFIG.update(lean)
+    return out
 
 
 def bare_render_ms(sweep, items, repeats: int = 1,
@@ -168,6 +256,19 @@ def main() -> int:
             if ("dask", 2) in rates:
                 wd, sd = rates[("dask", 2)]
                 print(f"  dask x2 / local x2: {wd / w2:.2f}x wall, {sd / s2:.2f}x steady")
+        costs = engine_costs(sweep, expand(sweep)[:28])
+        print("  per item inside a worker, 2 workers at once (wall median; CPU of the process; "
+              "CPU of its other threads, not the rasteriser's):")
+        for name, rows in costs.items():
+            print(f"    {name:24s} " + "; ".join(
+                f"{r['wall']:4.0f} ms wall, {r['cpu']:4.0f} ms CPU, {r['other']:4.1f} ms other"
+                for r in rows))
+        if "local pool" in costs and "dask, facer's settings" in costs:
+            base = sum(r["cpu"] for r in costs["local pool"])
+            for name in ("dask, facer's settings", "dask, Dask's defaults"):
+                if name in costs:
+                    print(f"    CPU per item, {name} / local pool: "
+                          f"{sum(r['cpu'] for r in costs[name]) / base:.2f}x")
         items = expand(sweep)[:8]
         plain = parse_text(sweep_text(args.items, args.size, masks=False), root, "plain.toml")
         bare, full, only = bare_render_ms(sweep, items, plain=plain)
