@@ -1,10 +1,10 @@
 """Where items render: ``local`` (a process pool) or ``dask`` (dask.distributed).
 
 Both send work out in chunks of items (:func:`chunked`, the items of one identity together) to
-workers that keep their built faces and scenes between chunks (:mod:`facer.batch.worker`), and hand each finished chunk to
-``on_result(id, files)``: ``files`` is ``{relative path: bytes}`` when the bytes came back to
-the client (which then writes them), or None when the worker wrote them into the shared output
-folder itself. Items render the same bytes on any worker, so neither the engine nor the number
+workers that keep their built faces and scenes between chunks (:mod:`facer.batch.worker`),
+and hand each finished chunk to ``on_result(id, files)``: ``files`` is ``{relative path:
+bytes}`` when the bytes came back to the client (which then writes them), or None when the
+worker wrote them into the shared output folder itself. Items render the same bytes on any worker, so neither the engine nor the number
 of workers changes the dataset.
 
 ``local``: a ``multiprocessing`` pool (spawned processes) of ``workers`` processes; workers
@@ -12,8 +12,11 @@ ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (files in progress
 their hidden temporary names). With one worker the client process renders itself.
 
 ``dask``: with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``), chunks go to that
-cluster; without it a ``LocalCluster`` of ``workers`` single-threaded worker processes on
-127.0.0.1 starts and stops with the run. ``gather=True`` returns the bytes to the client (for
+cluster (reached within Dask's connect timeout, else a FacerError); without it a
+``LocalCluster`` of ``workers`` single-threaded worker processes on 127.0.0.1 starts and stops
+with the run (:func:`local_cluster`: without Dask's sampling profiler, its 20 ms event-loop
+tick and its ``MALLOC_TRIM_THRESHOLD_``, which made an item cost 1.2-1.6x what it costs in a
+pool worker). ``gather=True`` returns the bytes to the client (for
 workers that do not share the output folder); otherwise workers write into ``out``, which must
 be the same path on every worker. Input files (face files, clips) are read by the workers, at
 the paths the sweep gives.
