@@ -19,6 +19,10 @@ The mask pass (:class:`~facer.render.masks.PartMasks`) also gives the depth that
 landmarks are hidden; with ``masks = false`` there is no mask pass and the picture's own depth
 (:meth:`~facer.render.scene.Scene.depth`) serves.
 
+Faces carry the render DOFs (:func:`facer.renderdofs.with_render_dofs`, as ``facer play``
+gives them), so a clip may key the lights, the skin's tint and the camera; labels give the
+camera each picture or frame was drawn from.
+
 Face resolution: the built-in face is built at :func:`auto_resolution` skin vertices for the
 image unless the sweep gives ``resolution``: about 0.08 per pixel of the image's shorter side
 squared (18 000 at 480 pixels, the default face), rounded to 1000, within the face's range.
