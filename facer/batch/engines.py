@@ -1,10 +1,10 @@
 """Where items render: ``local`` (a process pool) or ``dask`` (dask.distributed).
 
 Both send work out in chunks of items (:func:`chunked`, the items of one identity together) to
-workers that keep their built faces and scenes between chunks (:mod:`facer.batch.worker`), and hand each finished chunk to
-``on_result(id, files)``: ``files`` is ``{relative path: bytes}`` when the bytes came back to
-the client (which then writes them), or None when the worker wrote them into the shared output
-folder itself. Items render the same bytes on any worker, so neither the engine nor the number
+workers that keep their built faces and scenes between chunks (:mod:`facer.batch.worker`),
+and hand each finished chunk to ``on_result(id, files)``: ``files`` is ``{relative path:
+bytes}`` when the bytes came back to the client (which then writes them), or None when the
+worker wrote them into the shared output folder itself. Items render the same bytes on any worker, so neither the engine nor the number
 of workers changes the dataset.
 
 ``local``: a ``multiprocessing`` pool (spawned processes) of ``workers`` processes; workers
@@ -12,8 +12,11 @@ ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (files in progress
 their hidden temporary names). With one worker the client process renders itself.
 
 ``dask``: with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``), chunks go to that
-cluster; without it a ``LocalCluster`` of ``workers`` single-threaded worker processes on
-127.0.0.1 starts and stops with the run. ``gather=True`` returns the bytes to the client (for
+cluster (reached within Dask's connect timeout, else a FacerError); without it a
+``LocalCluster`` of ``workers`` single-threaded worker processes on 127.0.0.1 starts and stops
+with the run (:func:`local_cluster`: without Dask's sampling profiler, its 20 ms event-loop
+tick and its ``MALLOC_TRIM_THRESHOLD_``, which made an item cost 1.2-1.6x what it costs in a
+pool worker). ``gather=True`` returns the bytes to the client (for
 workers that do not share the output folder); otherwise workers write into ``out``, which must
 be the same path on every worker. Input files (face files, clips) are read by the workers, at
 the paths the sweep gives.
@@ -105,44 +108,79 @@ def run_local(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int, ga
         raise
 
 
+#: Dask settings of the LocalCluster's workers (measured, bench/batch.py and docs/batch.md):
+#: the statistical profiler samples the task thread every 10 ms and the event-loop health
+#: check wakes every 20 ms; in a worker rendering items they cost its event loop 28-34 ms of
+#: CPU per item (and the GIL hand-overs with the rendering thread), ~30 % of an item. Without
+#: them an item costs the CPU it costs in a pool worker.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1s"}
+
+
 @contextlib.contextmanager
-def _without_malloc_trim():
-    """Dask's nannies start workers with ``MALLOC_TRIM_THRESHOLD_`` set (its
-    ``distributed.nanny.pre-spawn-environ``), which turns off glibc's adaptive mmap threshold:
-    every large temporary of a frame is then mapped and zeroed afresh, and an item rendered
-    1.3-1.6x slower than in a pool worker here. The LocalCluster's workers start without it."""
+def _local_cluster_config():
+    """The Dask configuration the LocalCluster's nannies and workers start with:
+    :data:`WORKER_CONFIG`, and no ``MALLOC_TRIM_THRESHOLD_`` in the workers' environment.
+    Dask's nannies set it (``distributed.nanny.pre-spawn-environ``); it turns off glibc's
+    adaptive mmap threshold: every large temporary of a frame is then mapped and zeroed
+    afresh, and an item rendered 1.3-1.6x slower than in a pool worker here."""
     import dask
 
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
     environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ, **WORKER_CONFIG}):
         yield
+
+
+
+def local_cluster(workers: int):
+    """The ``LocalCluster`` of the dask engine: ``workers`` single-threaded worker processes on
+    127.0.0.1, no dashboard, no memory limit, started with :func:`worker_environment` and
+    :func:`_local_cluster_config`."""
+    import logging
+
+    from dask.distributed import LocalCluster
+
+    with worker_environment(workers), _local_cluster_config():
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            host="127.0.0.1", dashboard_address=None,
+                            silence_logs=logging.ERROR, memory_limit=0)
+
+
+def _connect(scheduler: str):
+    """A ``Client`` of the scheduler at ``scheduler``, or a FacerError that names the option
+    and the address, within Dask's connect timeout (``distributed.comm.timeouts.connect``,
+    30 s by default; ``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s`` shortens it)."""
+    import dask
+    from dask.distributed import Client
+
+    timeout = dask.config.get("distributed.comm.timeouts.connect")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except ValueError as err:
+        raise FacerError(f"--scheduler: expected a Dask scheduler address such as "
+                         f"tcp://HOST:8786, got {scheduler!r} ({err})") from None
+    except OSError as err:
+        raise FacerError(f"--scheduler {scheduler}: no Dask scheduler answered within "
+                         f"{timeout} ({err}); start one (dask scheduler) or check the address "
+                         f"(the wait is distributed.comm.timeouts.connect)") from None
 
 
 def run_dask(sweep: Sweep, chunks: list[list[Item]], out: str, workers: int,
              scheduler: str | None, gather: bool, on_result: Callable) -> None:
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, as_completed
     except ImportError:
         raise FacerError("the dask engine needs dask.distributed, which is not installed: "
                          "pip install 'facer[dask]'") from None
-    import logging
-
     from facer.batch.worker import render_chunk
 
     target = None if gather else out
     with contextlib.ExitStack() as stack:
         if scheduler:
-            try:
-                client = stack.enter_context(Client(scheduler, timeout="20s"))
-            except OSError as err:
-                raise FacerError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
-                                 f"({err})") from None
+            client = stack.enter_context(_connect(scheduler))
         else:
-            with worker_environment(workers), _without_malloc_trim():
-                cluster = stack.enter_context(LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                    dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0))
+            cluster = stack.enter_context(local_cluster(workers))
             client = stack.enter_context(Client(cluster))
         futures = [client.submit(render_chunk, sweep, chunk, target, pure=False)
                    for chunk in chunks]
