@@ -5,6 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 import textwrap
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
 
 __all__ = ["register", "run", "parse_pose", "pose_values", "add_view_options",
            "add_au_map_option"]
@@ -112,7 +116,7 @@ def _parse_point(text: str):
     return parse_point(text, "--at")
 
 
-def pose_values(face, args) -> "np.ndarray":  # noqa: F821
+def pose_values(face, args) -> np.ndarray:
     """(1, K) DOF values for the expression the arguments describe."""
     import numpy as np
 

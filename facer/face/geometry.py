@@ -104,16 +104,13 @@ def raycast(origins: np.ndarray, dirs: np.ndarray, field=head_field, t_max: floa
     active = np.arange(n)
     while active.size:
         f = field(origins[active] + t[active, None] * dirs[active])
-        crossed = f > 0.0
-        done = active[crossed]
+        crossed = f > 0.0              # crossed rays keep t (outside), lo (inside) their bracket
         stay = active[~crossed]
         lo[stay] = t[stay]
         t[stay] += np.maximum(-0.8 * f[~crossed], h_min)
         over = t[stay] >= t_max
         t[stay[over]] = t_max
         active = stay[~over]
-        # done rays keep t (outside) with lo (inside) as their bracket
-        del done
     hi = t
     for _ in range(bisect):
         mid = 0.5 * (lo + hi)

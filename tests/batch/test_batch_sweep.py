@@ -177,7 +177,6 @@ def test_labels_and_sweeps_import_no_rendering_stack():
 def test_a_face_file_is_an_identity(tmp_path):
     """A face file on the identity axis: rendered with its own parts and landmarks, its
     label names the file and its hash; a face without an AU map refuses AU expressions."""
-    import copy
     import hashlib
 
     from facer.batch.items import expand
