@@ -52,7 +52,7 @@ _MIDLINE: dict[int, dict[str, float]] = {
     23: {"orbicularis_oris_tight": 1.0},
     24: {"orbicularis_oris_press": 1.0},
     25: {"lips_part": 1.0},
-    26: {"jaw.rx": 0.22, "lips_part": 0.2},
+    26: {"jaw.rx": 0.22, "lips_part": 0.2, "lower_lip_rest": 1.0},
     27: {"jaw.rx": 0.46, "lips_part": 0.35, "risorius_L": 0.2, "risorius_R": 0.2},
     28: {"orbicularis_oris_suck": 1.0},
     33: {"buccal_puff_L": 1.0, "buccal_puff_R": 1.0, "orbicularis_oris_press": 0.4},

@@ -268,3 +268,17 @@ def test_the_smile_lifts_and_widens_the_mouth(face, rest, au_frame):
     width = lambda q: q[lm["lip_corner_L"], 0] - q[lm["lip_corner_R"], 0]  # noqa: E731
     assert (width(p) - width(rest)) / E > 0.13
     assert (_gap(face, au_frame("6").points[0].astype(np.float64)) - _gap(face, rest)) / E < -0.06
+
+
+@pytest.mark.parametrize("code", ["26C", "26E"])
+def test_a_jaw_drop_keeps_the_lower_lip_over_the_lower_incisors(face, rest, au_frame, code):
+    """AU26 drops the jaw with the lips relaxed: the lower lip's top stays more than 2 mm above
+    the lower incisors' tips in the middle (on the jaw alone the lip, further from the pivot,
+    fell to the tips at 26C and below them at 26E: the bared lower teeth of fear), while the
+    lips part by more than 0.8 cm."""
+    lm = face.landmarks
+    p = au_frame(code).points[0].astype(np.float64)
+    teeth = part_vertices(face, "teeth_lower")
+    incisors = teeth[np.abs(p[teeth, 0]) < 0.5]
+    assert p[lm["stomion_lower"], 1] - p[incisors, 1].max() > 0.2
+    assert p[lm["stomion_upper"], 1] - p[lm["stomion_lower"], 1] > 0.8
