@@ -536,7 +536,7 @@ MUSCLES: tuple[Muscle, ...] = (
            sided=False, description="orbicularis oris: presses the lips together (AU24)"),
     Muscle("lips_part", LipAction(part_lower=0.42, part_upper=0.14), sided=False,
            description="depressor labii relaxed / orbicularis oris: parts the lips (AU25)"),
-    Muscle("lower_lip_rest", LipAction(part_lower=-0.4), sided=False,
+    Muscle("lower_lip_rest", LipAction(part_lower=-0.3), sided=False,
            description="the lower lip relaxed over the lower incisors as the jaw drops (AU26: "
                        "the lip lags the teeth; on the jaw alone it would bare them)"),
     Muscle("orbicularis_oris_suck", LipAction(roll=0.75, close=0.3, height=0.75), sided=False,

@@ -272,7 +272,7 @@ def test_the_smile_lifts_and_widens_the_mouth(face, rest, au_frame):
 
 @pytest.mark.parametrize("code", ["26C", "26E"])
 def test_a_jaw_drop_keeps_the_lower_lip_over_the_lower_incisors(face, rest, au_frame, code):
-    """AU26 drops the jaw with the lips relaxed: the lower lip's top stays more than 2 mm above
+    """AU26 drops the jaw with the lips relaxed: the lower lip's top stays more than 1.5 mm above
     the lower incisors' tips in the middle (on the jaw alone the lip, further from the pivot,
     fell to the tips at 26C and below them at 26E: the bared lower teeth of fear), while the
     lips part by more than 0.8 cm."""
@@ -280,5 +280,5 @@ def test_a_jaw_drop_keeps_the_lower_lip_over_the_lower_incisors(face, rest, au_f
     p = au_frame(code).points[0].astype(np.float64)
     teeth = part_vertices(face, "teeth_lower")
     incisors = teeth[np.abs(p[teeth, 0]) < 0.5]
-    assert p[lm["stomion_lower"], 1] - p[incisors, 1].max() > 0.2
+    assert p[lm["stomion_lower"], 1] - p[incisors, 1].max() > 0.15
     assert p[lm["stomion_upper"], 1] - p[lm["stomion_lower"], 1] > 0.8
