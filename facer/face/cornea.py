@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from facer.face import eyes as eyes_mod
+from facer.face import geometry as geo
 from facer.face.sculpt import EYE_RADIUS
 
 __all__ = ["cornea_mesh", "CURVATURE"]
@@ -41,11 +42,4 @@ def cornea_mesh(eye, rings: int = 8, segments: int = 36, iris_angle: float | Non
     dirs = np.stack([np.sin(b) * np.cos(f), np.sin(b) * np.sin(f), np.cos(b)], -1).reshape(-1, 3)
     dirs = np.concatenate([[[0.0, 0.0, 1.0]], dirs])
     points = np.asarray(eye.centre, float) + np.array([0.0, 0.0, c]) + rc * dirs
-    idx = 1 + np.arange(rings * segments).reshape(rings, segments)
-    j = np.arange(segments)
-    jn = (j + 1) % segments
-    tris = [np.stack([np.zeros(segments, int), idx[0, j], idx[0, jn]], 1)]
-    for i in range(rings - 1):
-        a, bb, cc, d = idx[i, j], idx[i + 1, j], idx[i + 1, jn], idx[i, jn]
-        tris += [np.stack([a, bb, cc], 1), np.stack([a, cc, d], 1)]
-    return points, dirs.copy(), np.concatenate(tris)
+    return points, dirs.copy(), geo.cap_triangles(rings, segments)

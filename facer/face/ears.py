@@ -148,14 +148,7 @@ def ear_surface(columns: int = 64, lateral_rows: int = 20, rim_rows: int = 5,
     h = np.concatenate([lateral_height(pole[None], d[:1]),
                         np.concatenate([h_lat, h_rim, h_med]).ravel()])
     rows = lateral_rows + tau.size + t.size
-    idx = 1 + np.arange(rows * columns).reshape(rows, columns)
-    j = np.arange(columns)
-    jn = (j + 1) % columns
-    faces = [np.stack([np.zeros(columns, int), idx[0, j], idx[0, jn]], 1)]
-    for r in range(rows - 1):
-        a, b, c, e = idx[r, j], idx[r + 1, j], idx[r + 1, jn], idx[r, jn]
-        faces += [np.stack([a, b, c], 1), np.stack([a, c, e], 1)]
-    return uv, d, h, np.concatenate(faces), lateral_rows * columns + 1
+    return uv, d, h, geo.cap_triangles(rows, columns), lateral_rows * columns + 1
 
 
 def _plane_to_world(uv: np.ndarray) -> np.ndarray:

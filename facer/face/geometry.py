@@ -39,7 +39,7 @@ from facer.face.sculpt import RAY_ORIGIN, head_field
 
 __all__ = ["Grid", "SkinSurface", "make_grid", "raycast", "vertex_normals", "density_warp",
            "shoot_grid", "relax", "field_gradient", "cut_slits", "texture_coordinates",
-           "grid_triangles", "grid_shape"]
+           "grid_triangles", "grid_shape", "cap_triangles"]
 
 
 def _bump(x: np.ndarray, lo: float, hi: float, soft: float) -> np.ndarray:
@@ -384,3 +384,19 @@ def texture_coordinates(grid: Grid, points: np.ndarray | None = None,
     top = np.stack([mid, np.ones_like(mid)], axis=1)
     bottom = np.stack([mid, np.zeros_like(mid)], axis=1)
     return np.concatenate([uv, top, bottom])
+
+
+def cap_triangles(rows: int, columns: int, flip: bool = False) -> np.ndarray:
+    """(columns * (2 rows - 1), 3) triangles of a polar cap: vertex 0 is the pole, then
+    ``rows x columns`` vertices row-major from the pole outward, columns wrapping round; a fan
+    from the pole to the first row and two triangles per quad between rows. ``flip`` reverses
+    the winding."""
+    idx = 1 + np.arange(rows * columns).reshape(rows, columns)
+    j = np.arange(columns)
+    jn = (j + 1) % columns
+    tris = [np.stack([np.zeros(columns, int), idx[0, j], idx[0, jn]], 1)]
+    for r in range(rows - 1):
+        a, b, c, d = idx[r, j], idx[r + 1, j], idx[r + 1, jn], idx[r, jn]
+        tris += [np.stack([a, b, c], 1), np.stack([a, c, d], 1)]
+    tris = np.concatenate(tris)
+    return tris[:, [0, 2, 1]] if flip else tris

@@ -277,12 +277,5 @@ def hair_decal(skin: geo.SkinSurface, columns: int = COLUMNS, rows: int = ROWS,
     tri, bary = _bind(skin, theta, f)
     # triangles: the crown fan and the quads between rows, columns wrapping round; wound so
     # that the normals point out of the head (columns run toward +x at the front)
-    idx = 1 + np.arange(rows * columns).reshape(rows, columns)
-    j = np.arange(columns)
-    jn = (j + 1) % columns
-    faces = [np.stack([np.zeros(columns, int), idx[0, j], idx[0, jn]], 1)]
-    for r in range(rows - 1):
-        a, b, c, d = idx[r, j], idx[r + 1, j], idx[r + 1, jn], idx[r, jn]
-        faces += [np.stack([a, b, c], 1), np.stack([a, c, d], 1)]
-    faces = np.concatenate(faces)
+    faces = geo.cap_triangles(rows, columns)
     return decal_mod.Decal("hair", tri, bary, lift, faces, shell=True, skin_channels=False)

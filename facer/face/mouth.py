@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from facer.face import geometry as geo
 from facer.face.sculpt import head_field
 
 __all__ = ["MOUTH_AXIS_Z", "MouthFrame", "inward", "level_corners", "roll_in", "teeth_mesh",
@@ -157,16 +158,11 @@ def _superellipsoid(centre, radii, exponent: float, rings: int = 8, segments: in
         nrm = nrm @ rotation.T
     pts = pts + np.asarray(centre, float)
     nr, ns = g.size, segments
-    idx = 1 + np.arange(nr * ns).reshape(nr, ns)
+    # the cap from the first pole, wound the other way, and a fan closing it at the second
     j = np.arange(ns)
-    jn = (j + 1) % ns
-    tris = [np.stack([np.zeros(ns, int), idx[0, jn], idx[0, j]], 1)]
-    for i in range(nr - 1):
-        a, b, c, dd = idx[i, j], idx[i + 1, j], idx[i + 1, jn], idx[i, jn]
-        tris += [np.stack([a, c, b], 1), np.stack([a, dd, c], 1)]
-    last = nr * ns + 1
-    tris.append(np.stack([np.full(ns, last), idx[-1, j], idx[-1, jn]], 1))
-    return pts, nrm, np.concatenate(tris)
+    last_row = 1 + (nr - 1) * ns + j
+    closing = np.stack([np.full(ns, nr * ns + 1), last_row, 1 + (nr - 1) * ns + (j + 1) % ns], 1)
+    return pts, nrm, np.concatenate([geo.cap_triangles(nr, ns, flip=True), closing])
 
 
 def _rot_y(angle: float) -> np.ndarray:
