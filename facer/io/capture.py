@@ -204,12 +204,15 @@ def _read_table(path: PathArg, keep: Callable[[str], bool] | None = None) -> _Ta
     for i, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
+        numbers.append(i)
+        if not fields:                  # the header alone is wanted (sniffing the format)
+            rows.append([])
+            continue
         row = line.split(",")
         if len(row) >= len(header):
             rows.append([row[j] for j in fields])
         else:
             rows.append([row[j] if j < len(row) else None for j in fields])
-        numbers.append(i)
     if not rows:
         raise FormatError("expected data rows after the header, got none", path, 1)
     return _Table(str(path), [names[j] for j in fields], [starts[j] for j in fields], rows,
