@@ -132,7 +132,6 @@ def _local_cluster_config():
         yield
 
 
-
 def local_cluster(workers: int):
     """The ``LocalCluster`` of the dask engine: ``workers`` single-threaded worker processes on
     127.0.0.1, no dashboard, no memory limit, started with :func:`worker_environment` and
