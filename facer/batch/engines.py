@@ -8,8 +8,8 @@ worker wrote them into the shared output folder itself. Items render the same by
 of workers changes the dataset.
 
 ``local``: a ``multiprocessing`` pool (spawned processes) of ``workers`` processes; workers
-ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (files in progress stay under
-their hidden temporary names). With one worker the client process renders itself.
+ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (the files in progress stay
+under their hidden temporary names; :func:`facer.batch.run.run_batch` removes them). With one worker the client process renders itself.
 
 ``dask``: with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``), chunks go to that
 cluster (reached within Dask's connect timeout, else a FacerError); without it a

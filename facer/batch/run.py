@@ -105,6 +105,13 @@ def run_batch(sweep: Sweep, out: str | os.PathLike[str], engine: str = "local",
                 run_local(sweep, chunks, out_abs, workers, gather, on_result)
             else:
                 run_dask(sweep, chunks, out_abs, workers, scheduler, gather, on_result)
+    except BaseException:
+        # the pool or the local cluster has stopped by now: the files its workers were writing
+        # stay under their temporary names, and go now (a remote cluster's workers may still be
+        # writing theirs: the next run removes those)
+        if not scheduler:
+            ds.clean_partials()
+        raise
     finally:
         done = ds.finish()
     return RunReport(total=len(items), skipped=skipped, rendered=rendered, done=done,

@@ -106,9 +106,29 @@ def test_interrupt_in_an_item_leaves_whole_files_and_resumes(tiny_sweep, referen
     assert tree(out) == tree(reference)
 
 
+def test_ctrl_c_removes_the_files_a_stopped_worker_was_writing(tiny_sweep, tmp_path,
+                                                              monkeypatch):
+    """A pool worker terminated mid-write leaves its file under the temporary name (no
+    exception runs in it): the interrupted run removes it before it returns."""
+    from facer.batch import run
+
+    out = tmp_path / "ds"
+
+    def stopped_mid_write(sweep, chunks, out_abs, workers, gather, on_result):
+        (Path(out_abs) / "images").mkdir(exist_ok=True)
+        (Path(out_abs) / "images" / ".000001.k3j9.part.png").write_bytes(b"half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run, "run_local", stopped_mid_write)
+    with pytest.raises(KeyboardInterrupt):
+        run.run_batch(tiny_sweep, out, engine="local", workers=2)
+    assert [p.name for p in out.rglob(".*.part*")] == []
+    assert (out / "manifest.json").is_file()
+
+
 def test_sigint_of_the_command_exits_cleanly(tmp_path):
     """The real command on a pool of two workers, Ctrl-C while it renders: exit 130, only
-    whole files, every label line whole; a killed run's temporary files go on the next run."""
+    whole files, every label line whole, no temporary file left; a killed run's go on the next run."""
     sweep = write_sweep(tmp_path, """\
 name = "many"
 size = [48, 48]
@@ -145,6 +165,8 @@ aus = { AU12 = [0, 1] }
             im.load()                                    # a whole PNG
     lines = (out / "labels.jsonl").read_text().splitlines()
     assert [json.loads(x)["id"] for x in lines] == sorted(done)
+    # the files the workers were writing when the pool stopped went with it
+    assert [p.name for p in out.rglob(".*.part*")] == []
     stale = out / "images" / ".000399.abcd.part.png"     # what a kill -9 would leave
     stale.write_bytes(b"half")
     from facer.batch.output import Dataset
