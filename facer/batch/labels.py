@@ -12,6 +12,9 @@ over the DOFs ``J`` the map moves, where ``r`` are the intensities asked for (ze
 expression was not given as AUs: a clip, a DOF pose) and ``lam`` = 1e-3 only settles AUs the
 DOFs cannot tell apart (AU41/43 move the same lid DOF). So an AU asked beyond what its DOFs
 allow reads back clamped, and a preset blend reads back as the AUs it put on the face.
+The damped system has full column rank, so its unbounded least-squares solution is unique;
+when it lies within the bounds (the usual case) it is ``a*``, found with the system's
+pseudo-inverse, and a bounded solver (BVLS) runs only when a bound is active.
 
 Camera (OpenCV convention): pixel ``(x, y)`` of world point ``p`` is ``K (R p + t)`` divided
 by its third coordinate; camera axes x right, y down, z forward (into the scene);
@@ -41,6 +44,9 @@ __all__ = ["AUReader", "camera_labels", "head_pose", "round_floats", "CV_FROM_VT
 #: OpenCV camera axes from VTK eye axes (x right, y up, z toward the viewer).
 CV_FROM_VTK = np.diag([1.0, -1.0, -1.0])
 LAMBDA = 1e-3
+#: How far outside 0..1 the unbounded solution may lie and still be taken (clipped) as the
+#: bounded one: a round-off's width (labels keep 4 digits).
+INSIDE = 1e-9
 
 
 class AUReader:
@@ -57,6 +63,10 @@ class AUReader:
         self._defaults = np.asarray(dofs.defaults, np.float64)[self.columns]
         A = len(self.keys)
         self._lhs = np.vstack([self._G, np.sqrt(LAMBDA) * np.eye(A)])
+        # the damped system has full column rank: its least-squares solution is unique, and
+        # when it lies in the bounds (the usual case: a pose made of AUs within 0..1) it is
+        # the bounded solution too, without the bounded solver's iterations
+        self._solve = np.linalg.pinv(self._lhs)                # (A, J + A)
         index = {k: i for i, k in enumerate(self.keys)}
         self._index = index
         # sided pairs whose bilateral key the map does not define: reported as their mean
@@ -97,7 +107,10 @@ class AUReader:
                 out[t] = out[done[key]]
                 continue
             rhs = np.concatenate([D[t], np.sqrt(LAMBDA) * R[t]])
-            out[t] = lsq_linear(self._lhs, rhs, bounds=(0.0, 1.0), method="bvls").x
+            x = self._solve @ rhs
+            if x.min() < -INSIDE or x.max() > 1.0 + INSIDE:  # a bound is active
+                x = lsq_linear(self._lhs, rhs, bounds=(0.0, 1.0), method="bvls").x
+            out[t] = x
             done[key] = t
         return np.clip(out, 0.0, 1.0)
 

@@ -15,9 +15,12 @@ of one built (tests check), so what a worker rendered before never changes an it
 Files of an item, in the order they are written (the label last: its presence marks the item
 done): ``images/<id>.png`` (stills) or ``clips/<id>.mp4``, ``masks/<id>.png`` (stills) or
 ``masks/<id>/<frame>.png`` (clips), ``labels/<id>.json`` (one line of ``labels.jsonl``).
-The mask pass (:class:`~facer.render.masks.PartMasks`) also gives the depth that tells which
-landmarks are hidden; with ``masks = false`` there is no mask pass and the picture's own depth
-(:meth:`~facer.render.scene.Scene.depth`) serves.
+Masks come out of the picture's own pass (``Scene(..., ids=True)``: the part ids are its
+alpha) unless the scene cannot draw them there (FXAA, parts of opacity 0.5..1:
+:func:`~facer.render.masks.ids_problem`); then a mask pass of its own
+(:class:`~facer.render.masks.PartMasks`) draws them, and gives the depth that tells which
+landmarks are hidden. Otherwise the picture's own depth (:meth:`~facer.render.scene.Scene.depth`)
+serves.
 
 Faces carry the render DOFs (:func:`facer.renderdofs.with_render_dofs`, as ``facer play``
 gives them), so a clip may key the lights, the skin's tint and the camera; labels give the
@@ -169,13 +172,22 @@ def _scene(sweep: Sweep, kept: _Kept, size):
     key = (tuple(size), sweep.aa, sweep.masks)
     hit = kept.scenes.get(key)
     if hit is None:
-        from facer.render.masks import PartMasks
+        from facer.render.masks import PartMasks, ids_problem
         from facer.render.scene import Scene
 
-        scene = Scene(kept.face, camera="front", size=size, aa=sweep.aa)
-        masks = PartMasks(scene) if sweep.masks else None
+        in_picture = sweep.masks and ids_problem(kept.face, sweep.aa) is None
+        scene = Scene(kept.face, camera="front", size=size, aa=sweep.aa, ids=in_picture)
+        masks = PartMasks(scene) if sweep.masks and not in_picture else None
         hit = kept.scenes[key] = (scene, masks)
     return hit
+
+
+def _ids_and_depth(sweep: Sweep, scene, masks, frame, i: int = 0):
+    """(part ids ``(H, W) uint8`` or None without masks, window depth) of frame ``i`` just
+    rendered by ``scene``: from the picture's pass, or from the mask pass ``masks``."""
+    if masks is not None:
+        return masks.render(frame, i)
+    return (scene.part_ids() if sweep.masks else None), scene.depth()
 
 
 def _reader(kept: _Kept):
@@ -310,11 +322,9 @@ def render_item(sweep: Sweep, item: Item) -> dict[str, bytes]:
         image = scene.render(frame)
         cam, R, t = _camera(scene)  # as drawn (a pose's camera render DOFs re-aim it)
         files[f"images/{item.id}.png"] = _png(image, sweep.png_compression)
-        if masks is not None:
-            ids, depth = masks.render(frame)
+        ids, depth = _ids_and_depth(sweep, scene, masks, frame)
+        if ids is not None:
             files[f"masks/{item.id}.png"] = mask_png(ids)
-        else:  # no mask pass: what hides a landmark comes from the picture's own depth
-            depth = scene.depth()
         requested = None if reader is None else reader.requested(aus)
         per = _frame_labels(face, scene, frame, 0, resolved[0], reader, requested, R, t, depth)
         label.update(image=f"images/{item.id}.png",
@@ -366,11 +376,9 @@ def _render_clip(sweep, item, face, scene, masks, values, aus, clip, reader,
         with VideoWriter(target, sweep.size, fps) as video:
             for i in range(len(frames)):
                 video.write(scene.render(frames, i), copy=False)
-                if masks is not None:
-                    ids, depth = masks.render(frames, i)
+                ids, depth = _ids_and_depth(sweep, scene, masks, frames, i)
+                if ids is not None:
                     files[f"masks/{item.id}/{i:04d}.png"] = mask_png(ids)
-                else:
-                    depth = scene.depth()
                 req = None if requested is None else requested[i]
                 cam, R, t = _camera(scene)
                 per = _frame_labels(face, scene, frames, i, resolved[i], reader, req, R, t,

@@ -20,6 +20,16 @@ in 64..255 from a CRC-32 of its name (:func:`part_id`; collisions within one fac
 the next free id in name order), so the same name maps to the same id on every face and run.
 Triangles in no part are skin. ``depth`` is the window depth 0..1 (1: background), used to
 tell whether a point is hidden (:meth:`PartMasks.visible`).
+
+Ids in the picture's own pass. A scene made with ``Scene(..., ids=True)`` draws the ids in
+the alpha channel of the picture it renders (``Scene.part_ids()`` after ``render``): each
+opaque part's fragments carry its id as their alpha (they are drawn without blending), the
+cornea's glints and parts under 0.5 opacity do not write alpha (what is beneath keeps its
+id), the background is 0. That costs a fifth of a second pass (which draws every triangle
+again). Under SSAA each pixel takes the id most of its four samples show
+(:func:`reduce_ids`). It needs a scene without FXAA (a post pass over the picture) and
+without parts of opacity 0.5..1 (blended, their alpha is their opacity):
+:func:`ids_problem` says why a scene cannot, and :class:`PartMasks` serves there.
 """
 
 from __future__ import annotations
@@ -33,7 +43,11 @@ import numpy as np
 from facer.errors import RenderError, ShapeError
 
 __all__ = ["PART_IDS", "PALETTE", "part_id", "part_ids", "PartMasks", "visible", "mask_png",
-           "read_mask_png"]
+           "read_mask_png", "ids_problem", "reduce_ids", "OPAQUE_BELOW"]
+
+#: Parts drawn with opacity below this are left out of masks: what shows through them is
+#: what the mask names.
+OPAQUE_BELOW = 0.5
 
 #: Fixed ids of the documented part names ("mouth" is the mouth interior).
 PART_IDS: dict[str, int] = {
@@ -95,13 +109,60 @@ def part_ids(names: Sequence[str]) -> dict[str, int]:
     return out
 
 
+def ids_problem(character, aa: str) -> str | None:
+    """Why a scene of ``character`` (a Character or a Mesh) with anti-aliasing ``aa`` cannot
+    draw part ids in its picture's pass, or None when it can (see the module docstring)."""
+    from facer.render import shading
+    from facer.render.look import material_morph
+
+    if aa == "fxaa":
+        return "FXAA is a post pass over the picture (its alpha is not the ids)"
+    mesh = getattr(character, "mesh", character)
+    materials = getattr(mesh, "materials", None) or {}
+    _, targets = material_morph(character, mesh)
+    blended = []
+    for name in getattr(mesh, "parts", None) or {"skin": None}:
+        mat = shading.material_for(name, materials.get(name))
+        if mat.glint_only:
+            continue
+        opacities = [mat.opacity] + ([targets[name].opacity] if name in targets else [])
+        if min(opacities) < 1.0 and max(opacities) >= OPAQUE_BELOW:
+            blended.append(name)
+    if blended:
+        return (f"parts drawn blended with opacity {OPAQUE_BELOW}..1 ({', '.join(blended)}): "
+                "their alpha is their opacity")
+    return None
+
+
+def reduce_ids(ids: np.ndarray, s: int) -> np.ndarray:
+    """``(H, W) uint8`` ids of a picture supersampled ``s`` x ``s`` (``ids (H s, W s)``, row 0
+    at the top): per pixel, the id most of its samples show (2 x 2: one that two or more
+    show, the first sample's first; four different ids: the first sample's)."""
+    if s == 1:
+        return np.ascontiguousarray(ids)
+    h, w = ids.shape
+    if s != 2 or h % 2 or w % 2:
+        raise ShapeError(f"part ids: expected 2x2 supersampling of an even-sized picture, got "
+                         f"s={s} and {ids.shape}")
+    a, b = ids[0::2, 0::2], ids[0::2, 1::2]
+    c, d = ids[1::2, 0::2], ids[1::2, 1::2]
+    out = a.copy()
+    mixed = np.flatnonzero(((a != b) | (a != c) | (a != d)).ravel())  # pixels on part edges
+    if len(mixed):
+        a, b, c, d = (x.ravel()[mixed] for x in (a, b, c, d))
+        pick = np.where(c == d, c, a)
+        pick = np.where((b == c) | (b == d), b, pick)
+        out.ravel()[mixed] = np.where((a == b) | (a == c) | (a == d), a, pick)
+    return out
+
+
 class PartMasks:
     """An id renderer sharing a scene's camera and size; see the module docstring.
 
     ``opaque_below`` : parts whose material opacity is below it are left out.
     """
 
-    def __init__(self, scene, opaque_below: float = 0.5) -> None:
+    def __init__(self, scene, opaque_below: float = OPAQUE_BELOW) -> None:
         import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (OpenGL factories)
         from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
         from vtkmodules.vtkCommonCore import vtkFloatArray, vtkPoints, vtkUnsignedCharArray
@@ -272,14 +333,20 @@ def visible(camera, size, points: np.ndarray, depth: np.ndarray,
     col = (ndc[:, 0] + 1.0) / 2.0 * W      # in pixels of the image, 0 at its left edge
     row = (1.0 - ndc[:, 1]) / 2.0 * H
     inside = (col >= 0) & (col < W) & (row >= 0) & (row < H) & (np.abs(ndc[:, 2]) <= 1.0)
-    c0 = np.floor(col * s).astype(np.int64)
-    r0 = np.floor(row * s).astype(np.int64)
-    reach = max(1, int(round(s)))
     out = np.zeros(len(P), bool)
-    for k in np.flatnonzero(inside):
-        rs = slice(max(r0[k] - reach, 0), min(r0[k] + reach + 1, h))
-        cs = slice(max(c0[k] - reach, 0), min(c0[k] + reach + 1, w))
-        out[k] = bool((eye_distance(depth[rs, cs]) >= own[k] - tol).any())
+    k = np.flatnonzero(inside)
+    if not len(k):
+        return out
+    c0 = np.floor(col[k] * s).astype(np.int64)
+    r0 = np.floor(row[k] * s).astype(np.int64)
+    reach = max(1, int(round(s)))
+    # the samples around each point (clipped to the image: a repeated edge sample is one of
+    # the window's own), all points at once: (K, 2 reach + 1, 2 reach + 1)
+    step = np.arange(-reach, reach + 1)
+    rr = np.clip(r0[:, None, None] + step[None, :, None], 0, h - 1)
+    cc = np.clip(c0[:, None, None] + step[None, None, :], 0, w - 1)
+    near = eye_distance(depth[rr, cc]) >= own[k, None, None] - tol
+    out[k] = near.reshape(len(k), -1).any(axis=1)
     return out
 
 

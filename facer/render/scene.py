@@ -55,6 +55,7 @@ from facer.errors import RenderError, ShapeError, UnknownNameError
 from facer.render import shading
 from facer.render.framing import VIEW_ANGLE, framing_points, view_from
 from facer.render.look import Look, colour_vertices, material_vertex_colors, skin_tables
+from facer.render.masks import ids_problem, part_ids, reduce_ids
 from facer.render.offscreen import ensure_offscreen
 from facer.render.options import AA_MODES, parse_camera, parse_size
 from facer.render.shaders import install_lighting, install_strands, install_wrinkle_shader
@@ -90,6 +91,9 @@ class Scene:
     wrinkle_map_size : texels per side of the procedural crease map.
     vertex_colors : optional ``(n, 3)`` sRGB per vertex (0..1 floats or uint8), used in place
         of the materials' colours (blush still blends them toward red in CIELAB).
+    ids : also draw each pixel's part id (:mod:`facer.render.masks`) in the picture's own
+        pass, read with :meth:`part_ids` after :meth:`render`; a RenderError says why when
+        the scene cannot (:func:`facer.render.masks.ids_problem`).
     """
 
     def __init__(self, character, camera: str | Sequence[float] = "front",
@@ -97,7 +101,7 @@ class Scene:
                  channel_names: Sequence[str] | None = None,
                  background: tuple[tuple[float, float, float], ...] | None = BACKGROUND,
                  wrinkle_map_size: int = 1024,
-                 vertex_colors: np.ndarray | None = None) -> None:
+                 vertex_colors: np.ndarray | None = None, ids: bool = False) -> None:
         if aa not in AA_MODES:
             raise UnknownNameError("anti-aliasing mode", [aa], AA_MODES)
         ensure_offscreen()
@@ -138,6 +142,14 @@ class Scene:
         self._buffers: dict[int, np.ndarray] = {}
         self._on_vtk_error = error_collector(self._errors)
         self._backdrop = None
+        self._id_of: dict[str, int] | None = None  # part name -> id, when drawing ids
+        if ids:
+            problem = ids_problem(character, aa)
+            if problem is not None:
+                raise RenderError(f"this scene cannot draw part ids in its picture: {problem} "
+                                  "(facer.render.masks.PartMasks draws them in a pass of their "
+                                  "own)")
+            self._id_of = part_ids(list(getattr(mesh, "parts", None) or {}) + ["skin"])
         # the render DOFs and the identity morph's colours (its second identity's materials)
         self._look = Look(self.character, mesh)
         self._build_vtk(mesh, points, triangles, background)
@@ -228,7 +240,7 @@ class Scene:
         self._win = win = vtkRenderWindow()
         win.SetOffScreenRendering(1)
         win.SetMultiSamples(0)
-        win.SetAlphaBitPlanes(0)
+        win.SetAlphaBitPlanes(0 if self._id_of is None else 1)
         W, H = self.size
         win.SetSize(W * self._ss, H * self._ss)
         win.AddRenderer(ren)
@@ -284,7 +296,10 @@ class Scene:
         # blend every fragment it writes); set per draw, since VTK keeps blending on
         p.target = self._look.morph_targets.get(name)
         translucent = mat.opacity < 1.0 or (p.target is not None and p.target.opacity < 1.0)
-        mapper.AddObserver("UpdateShaderEvent", blend_setter(self, translucent))
+        # a scene drawing ids: opaque parts write theirs as alpha, the others none
+        names_pixels = self._id_of is not None and not translucent and not mat.glint_only
+        mapper.AddObserver("UpdateShaderEvent", blend_setter(
+            self, translucent, None if self._id_of is None else names_pixels))
         actor = vtkActor()
         actor.SetMapper(mapper)
         prop = actor.GetProperty()
@@ -297,7 +312,8 @@ class Scene:
         prop.SetOpacity(mat.opacity)
         if cull:
             prop.BackfaceCullingOn()
-        p.uniforms = install_lighting(actor, mat.wrap, mat.glint_only, self._look.lights)
+        p.uniforms = install_lighting(actor, mat.wrap, mat.glint_only, self._look.lights,
+                                      self._id_of[name] if names_pixels else None)
         if mat.strands > 0.0 and len(p.vid):
             rel = points[p.vid] - points[p.vid].mean(axis=0)
             h_arr, _ = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
@@ -414,7 +430,9 @@ class Scene:
         mapper.SetInputData(poly)
         mapper.ScalarVisibilityOff()
         mapper.AddObserver("ErrorEvent", self._on_vtk_error)
-        mapper.AddObserver("UpdateShaderEvent", blend_setter(self, False))
+        # where ids are drawn, the clear alpha stays: id 0 (VTK discards fragments of alpha 0)
+        mapper.AddObserver("UpdateShaderEvent", blend_setter(
+            self, False, None if self._id_of is None else False))
         actor = vtkActor()
         actor.SetMapper(mapper)
         actor.GetProperty().LightingOff()
@@ -590,17 +608,39 @@ class Scene:
         self._raise_vtk_errors()
         W, H = self.size
         w, h = W * self._ss, H * self._ss
-        if not win.GetPixelData(0, 0, w - 1, h - 1, 0, self._pixels, 0):
+        if self._id_of is None:
+            read, channels, rawmode = win.GetPixelData, 3, "RGB"
+        else:  # the ids are the alpha: one read of both
+            read, channels, rawmode = win.GetRGBACharPixelData, 4, "RGBX"
+        if not read(0, 0, w - 1, h - 1, 0, self._pixels, 0):
             raise RenderError("reading pixels back from the render window failed")
         from vtkmodules.util.numpy_support import vtk_to_numpy
 
-        raw = vtk_to_numpy(self._pixels).reshape(h, w, 3)
+        raw = vtk_to_numpy(self._pixels).reshape(h, w, channels)
+        self._ids_drawn = None if self._id_of is None else raw[..., 3]
         if self._ss == 1:
-            return raw[::-1].copy()
+            return raw[::-1, :, :3].copy()
         from PIL import Image
 
-        im = Image.frombuffer("RGB", (w, h), raw, "raw", "RGB", 0, -1).reduce(self._ss)
+        make = Image.frombuffer if rawmode == "RGB" else Image.frombytes  # (no copy of RGB)
+        im = make("RGB", (w, h), raw, "raw", rawmode, 0, -1).reduce(self._ss)
         return np.asarray(im).copy()
+
+    def part_ids(self) -> np.ndarray:
+        """``(H, W) uint8`` part ids of the last :meth:`render` (row 0 at the top; ids of
+        :func:`facer.render.masks.part_ids`, 0 the background), of a scene made with
+        ``ids=True``."""
+        if self._id_of is None:
+            raise RenderError("this scene does not draw part ids (make it with ids=True)")
+        drawn = getattr(self, "_ids_drawn", None)
+        if drawn is None:
+            raise RenderError("no part ids yet: render a frame first")
+        return reduce_ids(drawn[::-1], self._ss)
+
+    @property
+    def ids(self) -> dict[str, int] | None:
+        """Part name -> the id it is drawn with, when the scene draws ids, else None."""
+        return None if self._id_of is None else dict(self._id_of)
 
     def _raise_vtk_errors(self) -> None:
         if self._errors:

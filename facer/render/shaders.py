@@ -79,7 +79,7 @@ def set_light_uniforms(uniforms, lights: tuple) -> None:
 
 
 def install_lighting(actor, wrap: float = 0.0, glint_only: bool = False,
-                      lights: tuple | None = None):
+                      lights: tuple | None = None, part_id: int | None = None):
     """Replace VTK's per-light loop by the three-point lighting of :data:`LIGHTS`.
 
     VTK would evaluate diffuse and a specular ``pow`` for every light per fragment; one
@@ -91,14 +91,23 @@ def install_lighting(actor, wrap: float = 0.0, glint_only: bool = False,
     opaque highlight: a clear surface without a translucent pass (which would cost a
     software rasteriser about a fifth of the frame), its other fragments discarded (only its
     shader has a discard, so the other parts keep their early depth test).
+
+    ``part_id`` (0..255, an opaque part of a scene that draws part ids): the fragment's alpha
+    is the id (``partId / 255``) instead of its opacity (:mod:`facer.render.masks`).
     """
     sp = actor.GetShaderProperty()
     code = _LIGHTING
     if glint_only:
         code = code.replace(_OUTPUT, _GLINT)
+    elif part_id is not None:
+        code = code.replace(_OUTPUT, _OUTPUT.replace(", alpha);", ", partId);"))
     sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, code, False)
     uniforms = sp.GetFragmentCustomUniforms()
     uniforms.SetUniformf("lightWrap", float(wrap))
+    if part_id is not None and not glint_only:
+        if not 0 <= part_id <= 255:
+            raise ValueError(f"part_id: expected 0..255, got {part_id}")
+        uniforms.SetUniformf("partId", part_id / 255.0)
     set_light_uniforms(uniforms, light_values(renderdofs.DEFAULTS) if lights is None
                         else lights)
     return uniforms

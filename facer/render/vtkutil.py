@@ -52,8 +52,10 @@ class ctrl_c_after_render:
             self.previous[signum](signum, frame)
 
 
-def blend_setter(scene, blend: bool):
-    """A mapper UpdateShaderEvent observer that turns GL blending on or off for its draw.
+def blend_setter(scene, blend: bool, write_alpha: bool | None = None):
+    """A mapper UpdateShaderEvent observer that turns GL blending on or off for its draw, and,
+    when ``write_alpha`` is given, whether the draw writes the alpha channel (a scene that
+    draws part ids in its alpha: a part that must not name its pixels keeps what is beneath).
 
     ``scene`` is a :class:`~facer.render.scene.Scene` (its render window, ``None`` once closed),
     held weakly (the observer lives in VTK, out of Python's cycle collector).
@@ -72,6 +74,8 @@ def blend_setter(scene, blend: bool):
                 state.vtkglEnable(GL_BLEND)
             else:
                 state.vtkglDisable(GL_BLEND)
+            if write_alpha is not None:
+                state.vtkglColorMask(True, True, True, write_alpha)
 
     return on_update_shader
 

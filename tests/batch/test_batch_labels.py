@@ -205,3 +205,39 @@ def test_without_masks_visibility_comes_from_the_picture_depth(rendered, tmp_pat
         assert same >= len(lm) - 2, camera       # silhouette points may differ
         for name in ("eye_L", "eye_R", "nose_tip", "lip_corner_R"):
             assert lm[name][2] == ref[name][2], (camera, name)
+
+
+def test_au_reading_is_the_bounded_least_squares_solution(monkeypatch):
+    """The reader's answer against scipy's bounded solver on every pose: AUs within 0..1 (the
+    reader takes its unbounded solution) and pushed past 1 or given negative (a bound is
+    active: the reader falls back to the bounded solver)."""
+    import scipy.optimize
+    from scipy.optimize import lsq_linear
+
+    from facer import builtin_face
+    from facer.batch.labels import LAMBDA, AUReader
+
+    face = builtin_face()
+    reader = AUReader(face.au_map, face.dofs)
+    rng = np.random.default_rng(3)
+    keys = [k for k in reader.keys if not k.endswith(("L", "R"))][:30]
+    poses, asked = [], []
+    for k in range(24):
+        hi = 1.0 if k < 12 else 1.6
+        lo = 0.0 if k < 12 else -0.4
+        aus = {key: float(rng.uniform(lo, hi)) for key in rng.choice(keys, 4, replace=False)}
+        poses.append(face.au_map.to_values(aus, face.dofs)[0])
+        asked.append(reader.requested({k: min(max(v, 0.0), 1.0) for k, v in aus.items()}))
+    V, R = np.array(poses), np.array(asked)
+    calls = []
+    real = scipy.optimize.lsq_linear
+    monkeypatch.setattr(scipy.optimize, "lsq_linear",
+                        lambda *a, **kw: calls.append(1) or real(*a, **kw))
+    got = reader.read(V, R)
+    D = V[:, reader.columns] - np.asarray(face.dofs.defaults)[reader.columns]
+    lhs = np.vstack([reader._G, math.sqrt(LAMBDA) * np.eye(len(reader.keys))])
+    for t in range(len(V)):
+        want = lsq_linear(lhs, np.concatenate([D[t], math.sqrt(LAMBDA) * R[t]]),
+                          bounds=(0.0, 1.0), method="bvls").x
+        assert np.abs(got[t] - want).max() < 1e-6, t
+    assert 0 < len(calls) < len(V), len(calls)      # both ways were taken
