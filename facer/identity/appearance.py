@@ -35,7 +35,7 @@ import numpy as np
 
 from facer.identity.params import PARAMS, Identity
 
-__all__ = ["materials_for", "colours_for", "SKIN_PART_NAMES", "DEFAULTS"]
+__all__ = ["materials_for", "colours_for", "thinned", "SKIN_PART_NAMES", "DEFAULTS"]
 
 #: Mesh parts coloured as skin (the lips get their own colour).
 SKIN_PART_NAMES = ("skin", "face", "head", "ears", "neck", "body", "eyelids")
@@ -205,7 +205,7 @@ def colours_lab(identity: Identity) -> dict[str, np.ndarray]:
 def materials_for(identity: Identity, parts) -> dict[str, dict]:
     """{part: material keys} for the parts of a mesh (only parts it has). Skin parts carry the
     skin colour and the identity's flush as their blush colour (full strength); brows thin
-    with age (their opacity falls from 1 at 30 to 0.6 at 85)."""
+    with age (their cover falls from 1 at 30 to 0.6 at 85: :func:`thinned`)."""
     c = colours_for(identity)
     out: dict[str, dict] = {}
     for part in parts:
@@ -218,5 +218,13 @@ def materials_for(identity: Identity, parts) -> dict[str, dict]:
     if "brows" in out:  # brows thin with age: sparser, down to 60 % cover at 85
         old = float(np.clip((identity["age"] - 30.0) / 55.0, 0.0, 1.0))
         if old > 0:
-            out["brows"]["opacity"] = 1.0 - 0.4 * old
+            out["brows"]["color"] = thinned(c["brows"], c["skin"], 1.0 - 0.4 * old)
     return out
+
+
+def thinned(hair, skin, cover: float) -> tuple[float, float, float]:
+    """The colour of hair covering ``cover`` (0..1) of the skin beneath: the two colours
+    mixed as the renderer would blend a part of that opacity over the skin (the shading is
+    linear in the colour, so the part stays opaque: drawn once, and named in masks)."""
+    h, k = np.asarray(hair, float), np.asarray(skin, float)
+    return tuple(float(x) for x in cover * h + (1.0 - cover) * k)

@@ -24,12 +24,12 @@ tell whether a point is hidden (:meth:`PartMasks.visible`).
 Ids in the picture's own pass. A scene made with ``Scene(..., ids=True)`` draws the ids in
 the alpha channel of the picture it renders (``Scene.part_ids()`` after ``render``): each
 opaque part's fragments carry its id as their alpha (they are drawn without blending), the
-cornea's glints and parts under 0.5 opacity do not write alpha (what is beneath keeps its
-id), the background is 0. That costs a fifth of a second pass (which draws every triangle
-again). Under SSAA each pixel takes the id most of its four samples show
-(:func:`reduce_ids`). It needs a scene without FXAA (a post pass over the picture) and
-without parts of opacity 0.5..1 (blended, their alpha is their opacity):
-:func:`ids_problem` says why a scene cannot, and :class:`PartMasks` serves there.
+cornea's glints and the backdrop do not write alpha (what is beneath keeps its id; the
+background is 0). That costs a fifth of a second pass (which draws every triangle again).
+Under SSAA each pixel takes the id most of its four samples show (:func:`reduce_ids`). It
+needs a scene without FXAA (a post pass over the picture) and without translucent parts
+(VTK composites them over the picture in a pass of its own): :func:`ids_problem` says why a
+scene cannot, and :class:`PartMasks` serves there.
 """
 
 from __future__ import annotations
@@ -126,11 +126,11 @@ def ids_problem(character, aa: str) -> str | None:
         if mat.glint_only:
             continue
         opacities = [mat.opacity] + ([targets[name].opacity] if name in targets else [])
-        if min(opacities) < 1.0 and max(opacities) >= OPAQUE_BELOW:
+        if min(opacities) < 1.0:
             blended.append(name)
     if blended:
-        return (f"parts drawn blended with opacity {OPAQUE_BELOW}..1 ({', '.join(blended)}): "
-                "their alpha is their opacity")
+        return (f"translucent parts ({', '.join(blended)}): VTK draws them in a pass of its "
+                "own (order-independent transparency) and composites that over the picture")
     return None
 
 

@@ -224,3 +224,35 @@ def test_a_pool_of_random_people(tmp_path):
         with pytest.raises(FacerError) as info:
             _load(tmp_path, text.format(pool=bad))
         assert "sweep.toml" + where in str(info.value), str(info.value)
+
+
+@pytest.mark.render
+def test_masks_come_from_the_picture_pass_unless_the_face_has_translucent_parts(tmp_path):
+    """The built-in face and an aged identity (brows thinned, drawn opaque) get their masks
+    from the picture's pass; a face with a translucent part gets the separate mask pass.
+    Either way the mask names the brows."""
+    import copy
+    import dataclasses
+
+    import numpy as np
+
+    from facer.batch import worker
+    from facer.batch.items import expand
+    from facer.render.masks import PART_IDS, PartMasks, read_mask_png
+
+    sweep = _load(tmp_path, 'name = "m"\nsize = [96, 96]\naa = "none"\nresolution = 2000\n'
+                            '[axes]\nidentity = ["builtin", "age=80"]\n')
+    for it in expand(sweep):
+        kept, _ = worker._kept(sweep, it.identity)
+        scene, masks = worker._scene(sweep, kept, sweep.size)
+        assert masks is None and scene.ids is not None
+        ids = read_mask_png(worker.render_item(sweep, it)[f"masks/{it.id}.png"])
+        assert np.count_nonzero(ids == PART_IDS["brows"]) > 20
+    face = copy.copy(kept.face)
+    face.mesh = dataclasses.replace(face.mesh, materials={**face.mesh.materials,
+                                                          "hair": {"opacity": 0.7}})
+    scene, masks = worker._scene(sweep, worker._Kept(face, {}), sweep.size)
+    assert isinstance(masks, PartMasks) and scene.ids is None
+    scene.render(face.evaluate(None))
+    ids, _ = worker._ids_and_depth(sweep, scene, masks, face.evaluate(None))
+    assert np.count_nonzero(ids == PART_IDS["brows"]) > 20

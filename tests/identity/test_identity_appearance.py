@@ -54,5 +54,9 @@ def test_materials_reach_only_the_parts_a_face_has():
 
 def test_brows_thin_with_age():
     parts = ["skin", "brows"]
-    assert "opacity" not in materials_for(parse_spec("age=25"), parts)["brows"]
-    assert materials_for(parse_spec("age=85"), parts)["brows"]["opacity"] == pytest.approx(0.6)
+    young, old = (materials_for(parse_spec(f"age={a}"), parts) for a in (25, 85))
+    assert "opacity" not in young["brows"] and "opacity" not in old["brows"]  # drawn opaque
+    # 60 % cover at 85: the colour a part of opacity 0.6 blends to over the skin
+    brows, skin = (np.asarray(colours_for(parse_spec("age=85"))[k]) for k in ("brows", "skin"))
+    assert np.allclose(old["brows"]["color"], 0.6 * brows + 0.4 * skin)
+    assert np.allclose(young["brows"]["color"], colours_for(parse_spec("age=25"))["brows"])

@@ -117,24 +117,14 @@ def test_reduce_ids_takes_the_majority_of_four_samples():
     assert np.array_equal(reduce_ids(full, 1), full)
 
 
-def test_a_part_under_half_opacity_is_seen_through_as_in_the_mask_pass(face, frame):
-    """A hair of opacity 0.3 blends; ids beneath it are named, as the separate pass does."""
-    from facer.render.masks import PART_IDS
-
-    thin = with_materials(face, hair={"opacity": 0.3})
-    _, _, ids, separate = both(thin, frame, "front", "none")
-    assert np.array_equal(ids, separate)
-    assert PART_IDS["hair"] not in np.unique(ids)
-
-
 def test_scenes_that_cannot_draw_ids_say_why(face):
     from facer.render.masks import ids_problem
     from facer.render.scene import Scene
 
     assert ids_problem(face, "ssaa") is None
     assert "FXAA" in ids_problem(face, "fxaa")
-    veiled = with_materials(face, brows={"opacity": 0.6})
-    assert "brows" in ids_problem(veiled, "none")
+    veiled = with_materials(face, brows={"opacity": 0.6}, hair={"opacity": 0.3})
+    assert "brows, hair" in ids_problem(veiled, "none")
     with pytest.raises(RenderError, match="brows"):
         Scene(veiled, size=SIZE, ids=True)
     with Scene(face, size=SIZE) as sc, pytest.raises(RenderError, match="ids=True"):
