@@ -1,4 +1,6 @@
-"""facer batch: items per second on 1 and 2 local workers and on Dask with 2 workers, what an
+"""facer batch: items per second on 1 and 2 local workers and on Dask with 2 workers (writing
+into the output folder as pool workers do, and with ``--gather``: the bytes sent back to the
+client, which writes them while it shares the cores with the workers), what an
 item costs inside a pool worker and inside a Dask worker, the per-item cost against one bare
 in-process render, and the face resolution matched to the image against the default one
 (picture difference and speed).
@@ -39,14 +41,16 @@ def sweep_text(items: int, size: int, masks: bool = True) -> str:
             'camera = { azimuth = [-40, 40], elevation = [-10, 15] }\n')
 
 
-def run(sweep, engine: str, workers: int, root: Path) -> tuple[float, float]:
+def run(sweep, engine: str, workers: int, root: Path,
+        gather: bool = False) -> tuple[float, float]:
+    """(wall, steady) items per second; ``gather``: the bytes return to this process, which
+    writes them (it then shares the cores with the workers)."""
     from facer.batch.run import run_batch
 
     clock = Clock()
-    out = root / f"{engine}-{workers}"
+    out = root / f"{engine}-{workers}{'-gather' if gather else ''}"
     t0 = time.perf_counter()
-    run_batch(sweep, out, engine=engine, workers=workers, gather=engine == "dask",
-              progress=clock)
+    run_batch(sweep, out, engine=engine, workers=workers, gather=gather, progress=clock)
     t1 = time.perf_counter()
     n = len(clock.times)
     wall = n / (t1 - t0)
@@ -240,22 +244,26 @@ def main() -> int:
               f"and cameras, built-in face; {os.cpu_count()} cores, load average "
               f"{os.getloadavg()[0]:.1f} (other work on the machine lowers every figure)")
         rates = {}
-        for engine, workers in (("local", 1), ("local", 2), ("dask", 2)):
+        for engine, workers, gather in (("local", 1, False), ("local", 2, False),
+                                        ("dask", 2, False), ("dask", 2, True)):
+            key = (engine, workers) if not gather else (engine, workers, "gather")
             try:
-                rates[(engine, workers)] = run(sweep, engine, workers, root)
+                rates[key] = run(sweep, engine, workers, root, gather)
             except Exception as err:  # noqa: BLE001  (a missing extra: say so, go on)
                 print(f"  {engine} x{workers}: not run ({err})")
                 continue
-            wall, steady = rates[(engine, workers)]
-            print(f"  {engine:5s} x{workers}: {wall:5.2f} items/s wall, {steady:5.2f} items/s "
-                  f"steady")
+            wall, steady = rates[key]
+            name = f"{engine} x{workers}" + (" --gather" if gather else "")
+            print(f"  {name:16s}: {wall:5.2f} items/s wall, {steady:5.2f} items/s steady")
         if ("local", 1) in rates and ("local", 2) in rates:
             w1, s1 = rates[("local", 1)]
             w2, s2 = rates[("local", 2)]
             print(f"  2 local workers / 1: {w2 / w1:.2f}x wall, {s2 / s1:.2f}x steady")
-            if ("dask", 2) in rates:
-                wd, sd = rates[("dask", 2)]
-                print(f"  dask x2 / local x2: {wd / w2:.2f}x wall, {sd / s2:.2f}x steady")
+            for key, name in ((("dask", 2), "dask x2"),
+                              (("dask", 2, "gather"), "dask x2 --gather")):
+                if key in rates:
+                    wd, sd = rates[key]
+                    print(f"  {name} / local x2: {wd / w2:.2f}x wall, {sd / s2:.2f}x steady")
         costs = engine_costs(sweep, expand(sweep)[:28])
         print("  per item inside a worker, 2 workers at once (wall median; CPU of the process; "
               "CPU of its other threads, not the rasteriser's):")
