@@ -93,11 +93,13 @@ RECEDE = ((0.0, 2.6), (25.0, 3.2), (45.0, 3.8), (60.0, 3.0), (75.0, 1.0), (90.0,
 #: The bald top's edge at recession 1 (|azimuth| degrees, height y on the skin, cm): bald down
 #: to the receded hairline in front, a fringe round the sides above the ears and the back
 #: (the horseshoe). Lesser recession: the edge lies between the crown and this line.
-BALD = ((0.0, 8.0), (50.0, 8.0), (62.0, 7.0), (75.0, 6.6), (90.0, 6.8), (115.0, 6.4),
-        (140.0, 5.4), (180.0, 4.4))
+BALD = ((0.0, 8.0), (50.0, 8.0), (62.0, 5.2), (70.0, 5.0), (78.0, 5.7), (90.0, 6.6),
+        (115.0, 6.4), (140.0, 5.4), (180.0, 4.4))
 CROWN_Y = 13.0    # cm: above the top of the head (no bald crown)
 STUBBLE = 0.11    # cm: the lift of a shaved head's stubble over the skin
 HIDE = -0.45      # cm: where hair that a style has not lies (under the skin, unseen)
+NARROW = 1.5      # cm: a band of hair narrower than this (along the skin) sinks into it, so
+                  # the closing band thins away (no island of a forelock, no tuft at its ends)
 
 
 class HairStyle(tuple):
@@ -244,7 +246,7 @@ def _styled(skin, phi, s, style: HairStyle, origin):
     base = H0 + (STUBBLE - H0) * (1.0 - _smooth(length / 0.25))
     lift = base + thick * env
     # where the band has closed (the bald top) the hair lies under the skin
-    gone = 1.0 - _smooth(band * radius / 0.5)
+    gone = 1.0 - _smooth(band * radius / NARROW)
     lift = lift + gone[None, :] * (HIDE - lift)
     crown = base + _periodic(THICKNESS, np.zeros(1))[0] * grow
     crown = crown + open_crown * (HIDE - crown)

@@ -154,3 +154,55 @@ def test_every_style_masks_as_hair(base):
     assert front["hair_recession=1"] < 0.25 * front[None]
     back0, back1 = hair_pixels(None, "180,0"), hair_pixels("hair_length=1", "180,0")
     assert back1 > 1.2 * back0
+
+
+def test_receding_hair_leaves_no_speck(base):
+    """From a full hairline to bald, the hair that shows (above the skin) is one piece, except
+    for the forelock: as the bald crown meets the receding temples (recession ~0.6) the hair
+    on the front of the top is left as an island, which shrinks and thins away as the band
+    closes, gone by 0.7 (a narrow band sinks into the skin): never a full-thickness speck."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    skin = geometry_of(base).skin
+    phi = np.degrees(np.linspace(-np.pi, np.pi, hair_mod.COLUMNS, endpoint=False))
+    last = None
+    for rec in np.arange(0.0, 1.0001, 0.01):
+        decal = hair_mod.hair_decal(skin, style=hair_mod.HairStyle(0.5, float(rec)))
+        lift = np.broadcast_to(np.asarray(decal.lift, float), (decal.n,))
+        tris = decal.triangles[(lift[decal.triangles] > 0.05).all(axis=1)]
+        shown = np.unique(tris)
+        a = np.concatenate([tris[:, 0], tris[:, 1], tris[:, 2]])
+        b = np.concatenate([tris[:, 1], tris[:, 2], tris[:, 0]])
+        graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(decal.n, decal.n))
+        _, label = connected_components(graph, directed=False)
+        pieces = sorted((shown[label[shown] == k] for k in np.unique(label[shown])), key=len)
+        where = f"hair_recession={rec:.2f}"
+        assert len(pieces) <= 2, where
+        if len(pieces) == 2:
+            island = pieces[0]
+            assert round(rec, 2) < 0.7, where
+            assert np.abs(phi[(island - 1) % hair_mod.COLUMNS]).max() < 40.0, where
+            assert last is None or len(island) <= last, where          # it only shrinks
+            if len(island) < 150:
+                assert lift[island].max() < 2 / 3 * lift[pieces[1]].max(), where
+            last = len(island)
+        elif last is not None:
+            last = 0
+
+
+def test_a_bald_fringe_tapers_down_toward_the_temple(base):
+    """Bald on top (recession 1), the fringe's upper edge falls toward its front end before
+    the ear, down to the sideburn, instead of rising to a tuft at the temple."""
+    from facer.face.sculpt import RAY_ORIGIN
+
+    rows = hair_style(base, parse_spec("hair_recession=1"))
+    shown = _lift(rows) > 0.05
+    q = rows.points - np.asarray(RAY_ORIGIN, float)
+    phi = np.abs(np.degrees(np.arctan2(q[:, 0], q[:, 2])))
+
+    def top(lo, hi):
+        return rows.points[shown & (phi >= lo) & (phi < hi), 1].max()
+
+    assert top(55, 80) < top(85, 100) - 0.5
+    assert top(85, 100) < 7.5
