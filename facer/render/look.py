@@ -89,10 +89,37 @@ class Look:
         tint_colour = tuple(float(v[k(f"skin.tint_{c}")]) for c in "rgb")
         colours = (morph, tint, tint_colour)
         if colours != self.colours:
+            if morph != self.colours[0]:
+                for p in parts:
+                    morph_strands(p, morph)
             self.colours = colours
             for p in parts:  # (VTK takes the ambient colour from the material)
                 recolour_plain(p, morph, tint, tint_colour)
         return aim, colours
+
+    def rest_delta(self, character, n: int) -> np.ndarray | None:
+        """(n, 3) the identity morph's rest-shape deltas (the second identity's rest points
+        less the first's), or None without an identity morph."""
+        if self.morph_dof is None or character is None:
+            return None
+        target = next((t for t in character.morphs.targets if t.name == self.morph_dof), None)
+        if target is None:
+            return None
+        out = np.zeros((n, 3))
+        out[target.indices] = target.positions
+        return out
+
+
+def morph_strands(p, morph: float) -> None:
+    """Lay a hair part's strands over its rest shape morphed ``morph`` (0..1) of the way to
+    the second identity's (``p.strands``: the VTK array, its view, the first identity's rest
+    shape about its centre and the change to the second's, each (n_p, 3))."""
+    if getattr(p, "strands", None) is None:
+        return
+    arr, view, rel, delta = p.strands
+    np.multiply(delta, np.float32(morph), out=view)
+    view += rel
+    arr.Modified()
 
 
 def colour_vertices(p, blush: np.ndarray, dark: np.ndarray | None, colours: tuple) -> None:

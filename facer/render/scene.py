@@ -74,7 +74,7 @@ class _Part:
 
     __slots__ = ("name", "material", "vid", "poly", "actor", "points", "normals", "colors",
                  "wrinkle", "lut", "crease", "blush_col", "wrinkle_col", "vtk_arrays",
-                 "target", "lut_target", "uniforms")
+                 "target", "lut_target", "uniforms", "strands")
 
 
 class Scene:
@@ -314,11 +314,18 @@ class Scene:
             prop.BackfaceCullingOn()
         p.uniforms = install_lighting(actor, mat.wrap, mat.glint_only, self._look.lights,
                                       self._id_of[name] if names_pixels else None)
+        p.strands = None
         if mat.strands > 0.0 and len(p.vid):
+            # the strands' noise is laid out over the hair's rest shape (so an expression
+            # does not make it swim); under an identity morph, the rest shape morphs too
             rel = points[p.vid] - points[p.vid].mean(axis=0)
-            h_arr, _ = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
+            h_arr, h_view = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
             poly.GetPointData().AddArray(h_arr)
             install_strands(actor, mapper, mat)
+            delta = self._look.rest_delta(self.character, len(points))
+            if delta is not None and np.any(delta[p.vid]):
+                d = delta[p.vid] - delta[p.vid].mean(axis=0)
+                p.strands = (h_arr, h_view, rel.astype(np.float32), d.astype(np.float32))
         p.colors = p.wrinkle = p.lut = p.crease = p.lut_target = None
         p.blush_col = channel_index.get("blush") if mat.skin else None
         p.wrinkle_col = channel_index.get("wrinkle") if mat.skin and crease is not None \

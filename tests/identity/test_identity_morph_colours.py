@@ -48,3 +48,36 @@ def _skin_colours(scene) -> dict[str, np.ndarray]:
         if p.colors is not None:
             out.setdefault(p.name, {}).update(zip(p.vid.tolist(), p.colors.astype(int)))
     return {k: np.array([v[i] for i in sorted(v)]) for k, v in out.items()}
+
+
+@pytest.mark.render
+def test_the_hair_strands_follow_a_morph_between_hair_styles():
+    """The strands' noise is laid over the hair's rest shape; a morph from a bald head to
+    long hair lays it over the rest shape morphed as far (at 1: the long style's own, not the
+    bald rows' stretched over the long hair), and the picture's hair is the long style's."""
+    from facer.identity import identity_face
+    from facer.render.scene import Scene
+
+    morph = identity_face("hair_recession=1>hair_length=1", RESOLUTION)
+    bald, long = (identity_face(s, RESOLUTION) for s in ("hair_recession=1", "hair_length=1"))
+    k = morph.dofs.index("identity_morph")
+
+    def rest_rel(face, vid):
+        q = face.mesh.points[vid]
+        return q - q.mean(axis=0)
+
+    with Scene(morph, size=SIZE) as sc:
+        for m, face in ((0.0, bald), (0.5, None), (1.0, long)):
+            values = morph.dofs.defaults.copy()[None]
+            values[:, k] = m
+            sc.render(morph.evaluate(values))
+            for p in sc._parts:
+                if p.name != "hair":
+                    continue
+                assert p.strands is not None
+                got = p.strands[1]
+                if face is not None:
+                    assert np.abs(got - rest_rel(face, p.vid)).max() < 1e-4, m
+                else:
+                    half = 0.5 * (rest_rel(bald, p.vid) + rest_rel(long, p.vid))
+                    assert np.abs(got - half).max() < 1e-4
