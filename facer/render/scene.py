@@ -33,7 +33,7 @@ trilinearly without VTK's default 4x anisotropic filtering — 110 -> 65; skin t
 channel never reaches gets a shader without the crease lookup; opaque parts are drawn without
 GL blending, VTK's frustum culler (which recomputed every part's bounds from its cells per
 frame) and per-frame VBO shift and scale are off — 62 -> 56; the background gradient is drawn
-last, behind the head (see :meth:`Scene._install_backdrop`) — 52 -> 49. Measured and left as
+last, behind the head (see :func:`facer.render.backdrop.install_backdrop`) — 52 -> 49. Measured and left as
 they are: per-vertex lighting of the skin would save ~4 ms but moves highlights by up to 28
 levels; culling the skin's back faces near the slits saves ~3 ms but loses the insides seen
 through them; the skin colours' look-up and upload cost ~0.5 ms.
@@ -54,27 +54,20 @@ import numpy as np
 from facer.errors import RenderError, ShapeError, UnknownNameError
 from facer.render import shading
 from facer.render.framing import VIEW_ANGLE, framing_points, view_from
-from facer.render.look import Look, colour_vertices, material_vertex_colors, skin_tables
+from facer.render.backdrop import install_backdrop
+from facer.render.look import Look, colour_vertices, material_vertex_colors
 from facer.render.masks import ids_problem, part_ids, reduce_ids
 from facer.render.offscreen import ensure_offscreen
 from facer.render.options import AA_MODES, parse_camera, parse_size
-from facer.render.shaders import install_lighting, install_strands, install_wrinkle_shader
-from facer.render.topology import (OPEN_EDGE_RINGS, against_normals, channel_support,
-                                   cullable, near_open_edges, split_parts)
-from facer.render.vtkutil import blend_setter, ctrl_c_after_render, error_collector, id_array_type
+from facer.render.parts import Part, make_part
+from facer.render.topology import (OPEN_EDGE_RINGS, channel_support, cullable, near_open_edges,
+                                   split_parts)
+from facer.render.vtkutil import ctrl_c_after_render, error_collector
 
 __all__ = ["Scene", "BACKGROUND", "DRAW_FIRST", "render_mesh"]
 
 BACKGROUND = ((0.10, 0.11, 0.13), (0.30, 0.32, 0.36))  # bottom, top
 DRAW_FIRST = ("hair", "brows")  # parts over other parts: drawn before them
-
-
-class _Part:
-    """One mesh part as a VTK actor, with numpy views on its VTK arrays."""
-
-    __slots__ = ("name", "material", "vid", "poly", "actor", "points", "normals", "colors",
-                 "wrinkle", "lut", "crease", "blush_col", "wrinkle_col", "vtk_arrays",
-                 "target", "lut_target", "uniforms", "strands")
 
 
 class Scene:
@@ -155,7 +148,7 @@ class Scene:
         self._build_vtk(mesh, points, triangles, background)
         self._framed = framing_points(self.character, self._bind_points)
         if self._ren.GetGradientBackground():
-            self._install_backdrop()
+            install_backdrop(self)
         self.set_camera(camera)
 
     # ---------------------------------------------------------------------------------------
@@ -203,7 +196,7 @@ class Scene:
         # VTK's automatic shift and scale would only recompute their range per frame
         extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
         self._shift_scale = bool(len(points)) and float(np.abs(points).max()) > 16.0 * extent
-        self._parts: list[_Part] = []
+        self._parts: list[Part] = []
         wrinkle_support = channel_support(getattr(self.character, "morphs", None), "wrinkle",
                                            len(points))
         # parts that lie over others are drawn first, so the depth test drops the fragments
@@ -232,7 +225,7 @@ class Scene:
                 split = [(sub, cull, crease) for sub, cull in groups]
             for sub, cull, sub_crease in split:
                 if len(sub):
-                    part = self._make_part(name, mat, sub, points, normals, uv, sub_crease,
+                    part = make_part(self, name, mat, sub, points, normals, uv, sub_crease,
                                            cull, channel_index)
                     ren.AddActor(part.actor)
                     self._parts.append(part)
@@ -247,118 +240,6 @@ class Scene:
         win.AddObserver("ErrorEvent", self._on_vtk_error)
         ren.AddObserver("ErrorEvent", self._on_vtk_error)
         self._pixels = vtkUnsignedCharArray()
-
-    def _make_part(self, name, mat, tris, points, normals, uv, crease, cull,
-                   channel_index) -> _Part:
-        from vtkmodules.util.numpy_support import numpy_to_vtk
-        from vtkmodules.vtkCommonCore import vtkPoints
-        from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
-        from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
-
-        p = _Part()
-        p.name = name
-        p.material = mat
-        p.vid, local = np.unique(tris.ravel(), return_inverse=True)
-        local = local.reshape(-1, 3).astype(np.int64)
-        p.vtk_arrays = []  # the arrays a frame changes (marked modified per update)
-
-        def vtk_array(init: np.ndarray, name: str, dynamic: bool = True):
-            arr = numpy_to_vtk(np.ascontiguousarray(init), deep=True)
-            arr.SetName(name)
-            if dynamic:
-                p.vtk_arrays.append(arr)
-            from vtkmodules.util.numpy_support import vtk_to_numpy
-            view = vtk_to_numpy(arr)
-            return arr, view.reshape(init.shape)
-
-        poly = vtkPolyData()
-        pts_arr, p.points = vtk_array(points[p.vid], "Points")
-        vpts = vtkPoints()
-        vpts.SetData(pts_arr)
-        poly.SetPoints(vpts)
-        # wind every triangle like its vertex normals (so back faces can be culled)
-        flip = against_normals(tris, points, normals)
-        local[flip] = local[flip][:, [0, 2, 1]]
-        cells = vtkCellArray()
-        conn = numpy_to_vtk(local.ravel(), deep=True, array_type=id_array_type())
-        cells.SetData(3, conn)
-        poly.SetPolys(cells)
-        nrm_arr, p.normals = vtk_array(normals[p.vid], "Normals")
-        poly.GetPointData().SetNormals(nrm_arr)
-
-        mapper = vtkPolyDataMapper()
-        mapper.SetInputData(poly)
-        mapper.AddObserver("ErrorEvent", self._on_vtk_error)
-        mapper.ScalarVisibilityOff()
-        if not self._shift_scale:
-            mapper.SetVBOShiftScaleMethod(vtkPolyDataMapper.DISABLE_SHIFT_SCALE)
-        # opaque parts are drawn without blending (a software rasteriser would read back and
-        # blend every fragment it writes); set per draw, since VTK keeps blending on
-        p.target = self._look.morph_targets.get(name)
-        translucent = mat.opacity < 1.0 or (p.target is not None and p.target.opacity < 1.0)
-        # a scene drawing ids: opaque parts write theirs as alpha, the others none
-        names_pixels = self._id_of is not None and not translucent and not mat.glint_only
-        mapper.AddObserver("UpdateShaderEvent", blend_setter(
-            self, translucent, None if self._id_of is None else names_pixels))
-        actor = vtkActor()
-        actor.SetMapper(mapper)
-        prop = actor.GetProperty()
-        prop.SetInterpolationToPhong()
-        prop.SetColor(*mat.color)
-        prop.SetAmbient(mat.ambient)
-        prop.SetDiffuse(mat.diffuse)
-        prop.SetSpecular(mat.specular)
-        prop.SetSpecularPower(mat.specular_power)
-        prop.SetOpacity(mat.opacity)
-        if cull:
-            prop.BackfaceCullingOn()
-        p.uniforms = install_lighting(actor, mat.wrap, mat.glint_only, self._look.lights,
-                                      self._id_of[name] if names_pixels else None)
-        p.strands = None
-        if mat.strands > 0.0 and len(p.vid):
-            # the strands' noise is laid out over the hair's rest shape (so an expression
-            # does not make it swim); under an identity morph, the rest shape morphs too
-            rel = points[p.vid] - points[p.vid].mean(axis=0)
-            h_arr, h_view = vtk_array(rel.astype(np.float32), "hairPos", dynamic=False)
-            poly.GetPointData().AddArray(h_arr)
-            install_strands(actor, mapper, mat)
-            delta = self._look.rest_delta(self.character, len(points))
-            if delta is not None and np.any(delta[p.vid]):
-                d = delta[p.vid] - delta[p.vid].mean(axis=0)
-                p.strands = (h_arr, h_view, rel.astype(np.float32), d.astype(np.float32))
-        p.colors = p.wrinkle = p.lut = p.crease = p.lut_target = None
-        p.blush_col = channel_index.get("blush") if mat.skin else None
-        p.wrinkle_col = channel_index.get("wrinkle") if mat.skin and crease is not None \
-            else None
-
-        if mat.skin and (p.blush_col is not None or p.wrinkle_col is not None):
-            part_uv = None if uv is None else uv[p.vid]
-            per_vertex_wrinkle = p.wrinkle_col is not None and part_uv is None
-            if per_vertex_wrinkle:
-                p.crease = crease[p.vid]  # (n_p,) crease value at each vertex
-            vc = None if self._vertex_colors is None else self._vertex_colors[p.vid]
-            p.lut, p.lut_target = skin_tables(mat, p.target, vc, per_vertex_wrinkle)
-            col_arr, p.colors = vtk_array(p.lut.colors(np.zeros(len(p.vid), np.float32)),
-                                          "Colors")
-            poly.GetPointData().SetScalars(col_arr)
-            mapper.ScalarVisibilityOn()
-            mapper.SetColorModeToDirectScalars()
-            mapper.SetScalarModeToUsePointData()
-            if p.wrinkle_col is not None and part_uv is not None:
-                tc_arr, _ = vtk_array(part_uv, "UV", dynamic=False)
-                poly.GetPointData().SetTCoords(tc_arr)
-                w_arr, p.wrinkle = vtk_array(np.zeros(len(p.vid), np.float32), "wrinkle")
-                poly.GetPointData().AddArray(w_arr)
-                install_wrinkle_shader(actor, mapper, mat, crease)
-        elif self._vertex_colors is not None:  # fixed per-vertex colours
-            rgb = np.round(self._vertex_colors[p.vid] * 255.0).astype(np.uint8)
-            col_arr, _ = vtk_array(rgb, "Colors", dynamic=False)
-            poly.GetPointData().SetScalars(col_arr)
-            mapper.ScalarVisibilityOn()
-            mapper.SetColorModeToDirectScalars()
-            mapper.SetScalarModeToUsePointData()
-        p.poly, p.actor = poly, actor
-        return p
 
     def _creases(self, name, mat, tris, uv) -> np.ndarray:
         """The crease map of a skin part: an (S, S) texture when the mesh has uv, else a
@@ -382,75 +263,6 @@ class Scene:
         cmap = creases.crease_map(landmarks, self._bind_points, uv, tris,
                                   size=self._wrinkle_map_size)
         return np.ones((2, 2), np.float32) if cmap is None else cmap
-
-    def _install_backdrop(self) -> None:
-        """Draw the background gradient last instead of first.
-
-        VTK paints its (dithered) gradient over the whole window before the geometry, so a
-        software rasteriser shades every pixel the head covers twice. Here VTK's gradient is
-        rendered once, kept as a texture, and drawn after the opaque parts on a quad behind
-        the head, fetched texel for pixel (``texelFetch`` at ``gl_FragCoord``): the depth test
-        skips the pixels the head covers, and the background is VTK's own, pixel for pixel.
-        """
-        from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-        from vtkmodules.vtkCommonCore import vtkPoints, vtkUnsignedCharArray
-        from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkImageData, vtkPolyData
-        from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper, vtkTexture
-
-        win, ren = self._win, self._ren
-        for p in self._parts:
-            p.actor.VisibilityOff()
-        try:
-            with ctrl_c_after_render():
-                win.Render()
-            self._raise_vtk_errors()
-            w, h = win.GetSize()
-            gradient = vtkUnsignedCharArray()
-            if not win.GetPixelData(0, 0, w - 1, h - 1, 0, gradient, 0):
-                raise RenderError("reading the background back from the render window failed")
-        finally:
-            for p in self._parts:
-                p.actor.VisibilityOn()
-        ren.GradientBackgroundOff()
-        ren.SetBackground(0.0, 0.0, 0.0)  # every pixel is covered by the quad or the head
-
-        image = vtkImageData()
-        image.SetDimensions(w, h, 1)
-        image.GetPointData().SetScalars(gradient)
-        texture = vtkTexture()
-        texture.SetInputData(image)
-        texture.InterpolateOff()
-        texture.MipmapOff()
-        texture.RepeatOff()
-        texture.EdgeClampOn()
-
-        poly = vtkPolyData()
-        pts = numpy_to_vtk(np.zeros((4, 3), np.float32), deep=True)
-        vpts = vtkPoints()
-        vpts.SetData(pts)
-        poly.SetPoints(vpts)
-        cells = vtkCellArray()
-        conn = np.array([0, 1, 2, 0, 2, 3], dtype=np.int64)
-        cells.SetData(3, numpy_to_vtk(conn, deep=True, array_type=id_array_type()))
-        poly.SetPolys(cells)
-        mapper = vtkPolyDataMapper()
-        mapper.SetInputData(poly)
-        mapper.ScalarVisibilityOff()
-        mapper.AddObserver("ErrorEvent", self._on_vtk_error)
-        # where ids are drawn, the clear alpha stays: id 0 (VTK discards fragments of alpha 0)
-        mapper.AddObserver("UpdateShaderEvent", blend_setter(
-            self, False, None if self._id_of is None else False))
-        actor = vtkActor()
-        actor.SetMapper(mapper)
-        actor.GetProperty().LightingOff()
-        actor.GetProperty().SetTexture("backdrop", texture)
-        sp = actor.GetShaderProperty()
-        sp.AddFragmentShaderReplacement(
-            "//VTK::Light::Impl", True,
-            "fragOutput0 = vec4(texelFetch(backdrop, ivec2(gl_FragCoord.xy), 0).rgb, 1.0);",
-            False)
-        ren.AddActor(actor)  # after the parts: drawn last
-        self._backdrop = (vtk_to_numpy(pts).reshape(4, 3), poly)
 
     # ---------------------------------------------------------------------------------------
     # camera
