@@ -167,3 +167,19 @@ def test_visibility_is_the_nearest_surface_in_the_samples_around_each_point(face
         window = depth[max(r0 - s, 0):r0 + s + 1, max(c0 - s, 0):c0 + s + 1]
         assert g == bool((distance(window) >= distance((z + 1) / 2) - 0.25).any())
     assert 0 < got.sum() < len(points)
+
+
+def test_a_re_aimed_scene_keeps_no_ids_of_its_last_frame(face, frame):
+    """The alpha is cleared with the picture each frame (the last draw leaves alpha writes
+    off): ids after turning the camera are those of a scene made at that view."""
+    from facer.render.scene import Scene
+
+    with Scene(face, camera="front", size=SIZE, aa="ssaa", wrinkle_map_size=64, ids=True) as sc:
+        sc.render(frame)
+        sc.set_camera("profile")
+        sc.render(frame)
+        turned = sc.part_ids()
+    with Scene(face, camera="profile", size=SIZE, aa="ssaa", wrinkle_map_size=64,
+               ids=True) as sc:
+        sc.render(frame)
+        assert np.array_equal(turned, sc.part_ids())
