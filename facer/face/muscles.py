@@ -386,6 +386,9 @@ CHEEK_APPLE_BLUSH = (Blob((3.3, -1.9, 7.8), (1.9, 1.5, 2.4), 0.3),
                      Blob((4.5, -1.1, 7.0), (1.4, 1.2, 2.0), 0.18))
 SMILE_BLUSH = (Blob((3.5, -2.6, 7.5), (2.0, 1.45, 2.2), 0.28),
                Blob((2.7, -3.3, 8.0), (1.4, 1.0, 2.4), 0.12))
+#: cm each lip corner comes in at a full jaw drop (AU26E): the commissures move toward the
+#: middle as the mandible opens, and the opening rounds to an oval.
+INWARD = 0.3
 
 MUSCLES: tuple[Muscle, ...] = (
     Muscle("frontalis_medialis",
@@ -536,9 +539,10 @@ MUSCLES: tuple[Muscle, ...] = (
            sided=False, description="orbicularis oris: presses the lips together (AU24)"),
     Muscle("lips_part", LipAction(part_lower=0.42, part_upper=0.14), sided=False,
            description="depressor labii relaxed / orbicularis oris: parts the lips (AU25)"),
-    Muscle("lower_lip_rest", LipAction(part_lower=-0.3), sided=False,
-           description="the lower lip relaxed over the lower incisors as the jaw drops (AU26: "
-                       "the lip lags the teeth; on the jaw alone it would bare them)"),
+    Muscle("lower_lip_rest", LipAction(part_lower=-0.3, inward=INWARD), sided=False,
+           description="the lips relaxed as the jaw drops (AU26): the lower lip lags the "
+                       "lower incisors (on the jaw alone it would bare them) and the corners "
+                       "come in, so the mouth opens to an oval, not a slit"),
     Muscle("orbicularis_oris_suck", LipAction(roll=0.75, close=0.3, height=0.75), sided=False,
            description="orbicularis oris: sucks the lips in (AU28)"),
     Muscle("buccal_puff", Bump(Blob((3.7, -5.7, 6.6), (1.5, 1.5, 2.5)), 0.95),

@@ -170,6 +170,19 @@ def test_au26_and_au27_open_the_lips(face, rest, au_frame):
     assert gaps[0] > 0.4 and gaps[1] > 1.5 and gaps[2] > gaps[1] + 1.0
 
 
+def test_au26_opens_the_mouth_to_an_oval(face, rest, au_frame):
+    """The corners come in as the jaw drops (the opening rounds instead of staying a slit):
+    at full AU26 the mouth is 8-14 % narrower than at rest, and the lips' gap is a third of
+    its width."""
+    cl, cr = face.landmarks["lip_corner_L"], face.landmarks["lip_corner_R"]
+    up, lo = face.landmarks["stomion_upper"], face.landmarks["stomion_lower"]
+    w0 = np.linalg.norm(rest[cl] - rest[cr])
+    p = au_frame("26").points[0]
+    w = np.linalg.norm(p[cl] - p[cr])
+    assert 0.86 * w0 < w < 0.92 * w0
+    assert np.linalg.norm(p[up] - p[lo]) > 0.33 * w
+
+
 def test_the_jaw_carries_the_lower_teeth_and_not_the_upper(face, rest, au_frame):
     from facer.face.build import part_vertices
 
