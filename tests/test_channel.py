@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -286,6 +288,21 @@ def test_shapes():
     assert cset.evaluate(np.zeros(0)).shape == (0, 2)
     assert ChannelSet([]).evaluate(np.zeros(3)).shape == (3, 0)
     assert cset.names == ("a", "b")
+
+
+def test_channel_set_is_one_class_whichever_module_is_imported_first():
+    """ChannelSet lives in facer.channelset and facer.channel serves the same class, in a fresh
+    interpreter that imports either module first."""
+    for first in ("facer.channelset", "facer.channel"):
+        code = (f"import {first}\n"
+                "import facer.channel, facer.channelset\n"
+                "from facer.channel import *\n"
+                "assert ChannelSet is facer.channelset.ChannelSet is facer.channel.ChannelSet\n"
+                "assert 'ChannelSet' in dir(facer.channel)\n"
+                "print(ChannelSet([Channel([(0, 1), (1, 3)])]).evaluate([0.5]).tolist())\n")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        assert out.returncode == 0, f"importing {first} first: {out.stderr}"
+        assert out.stdout.strip() == "[[2.0]]"
 
 
 def test_keys_round_trip():
