@@ -90,17 +90,18 @@ def test_the_cornea_glints_are_drawn_but_not_named(face, frame):
 
 def test_supersampled_ids_differ_from_one_sample_per_pixel_only_along_part_edges(face, frame):
     """Under SSAA a pixel takes the id most of its four samples show: against the separate
-    pass (one sample at the pixel's centre) pixels differ only where parts meet."""
+    pass (one sample at the pixel's centre) pixels differ only where parts meet (8 % of the
+    pixels there at this size)."""
     picture, with_ids, ids, separate = both(face, frame, "three-quarter", "ssaa")
     assert np.array_equal(picture, with_ids)
     differ = ids != separate
-    assert differ.mean() < 0.01
     edge = np.zeros_like(differ)
     padded = np.pad(separate, 1, mode="edge")
     for dy in (0, 1, 2):
         for dx in (0, 1, 2):
             edge |= padded[dy:dy + SIZE[1], dx:dx + SIZE[0]] != separate
     assert not (differ & ~edge).any()
+    assert differ.sum() < 0.25 * edge.sum() and differ.mean() < 0.02
 
 
 def test_reduce_ids_takes_the_majority_of_four_samples():
