@@ -4,12 +4,13 @@ Both send work out in chunks of items (:func:`chunked`, the items of one identit
 workers that keep their built faces and scenes between chunks (:mod:`facer.batch.worker`),
 and hand each finished chunk to ``on_result(id, files)``: ``files`` is ``{relative path:
 bytes}`` when the bytes came back to the client (which then writes them), or None when the
-worker wrote them into the shared output folder itself. Items render the same bytes on any worker, so neither the engine nor the number
-of workers changes the dataset.
+worker wrote them into the shared output folder itself. Items render the same bytes on any
+worker, so neither the engine nor the number of workers changes the dataset.
 
 ``local``: a ``multiprocessing`` pool (spawned processes) of ``workers`` processes; workers
 ignore Ctrl-C, and the client, on Ctrl-C, terminates the pool (the files in progress stay
-under their hidden temporary names; :func:`facer.batch.run.run_batch` removes them). With one worker the client process renders itself.
+under their hidden temporary names; :func:`facer.batch.run.run_batch` removes them). With one
+worker the client process renders itself.
 
 ``dask``: with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``), chunks go to that
 cluster (reached within Dask's connect timeout, else a FacerError); without it a

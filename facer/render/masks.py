@@ -25,9 +25,9 @@ Ids in the picture's own pass. A scene made with ``Scene(..., ids=True)`` draws 
 the alpha channel of the picture it renders (``Scene.part_ids()`` after ``render``): each
 opaque part's fragments carry its id as their alpha (they are drawn without blending), the
 cornea's glints and the backdrop do not write alpha (what is beneath keeps its id; the
-background is 0). That costs a fifth of a second pass (which draws every triangle again).
-Under SSAA each pixel takes the id most of its four samples show (:func:`reduce_ids`). It
-needs a scene without FXAA (a post pass over the picture) and without translucent parts
+background is 0). What that costs is the ids' reduction (~1 ms at 256x256 under SSAA), where a
+second pass draws every triangle again (11-13 ms). Under SSAA each pixel takes the id most of
+its four samples show (:func:`reduce_ids`). It needs a scene without FXAA (a post pass over the picture) and without translucent parts
 (VTK composites them over the picture in a pass of its own): :func:`ids_problem` says why a
 scene cannot, and :class:`PartMasks` serves there.
 """
@@ -121,7 +121,7 @@ def ids_problem(character, aa: str) -> str | None:
     materials = getattr(mesh, "materials", None) or {}
     _, targets = material_morph(character, mesh)
     blended = []
-    for name in getattr(mesh, "parts", None) or {"skin": None}:
+    for name in dict.fromkeys([*(getattr(mesh, "parts", None) or {}), "skin"]):
         mat = shading.material_for(name, materials.get(name))
         if mat.glint_only:
             continue

@@ -33,10 +33,10 @@ trilinearly without VTK's default 4x anisotropic filtering — 110 -> 65; skin t
 channel never reaches gets a shader without the crease lookup; opaque parts are drawn without
 GL blending, VTK's frustum culler (which recomputed every part's bounds from its cells per
 frame) and per-frame VBO shift and scale are off — 62 -> 56; the background gradient is drawn
-last, behind the head (see :func:`facer.render.backdrop.install_backdrop`) — 52 -> 49. Measured and left as
-they are: per-vertex lighting of the skin would save ~4 ms but moves highlights by up to 28
-levels; culling the skin's back faces near the slits saves ~3 ms but loses the insides seen
-through them; the skin colours' look-up and upload cost ~0.5 ms.
+last, behind the head (:func:`facer.render.backdrop.install_backdrop`) — 52 -> 49. Measured and
+left as they are: per-vertex lighting of the skin would save ~4 ms but moves highlights by up
+to 28 levels; culling the skin's back faces near the slits saves ~3 ms but loses the insides
+seen through them; the skin colours' look-up and upload cost ~0.5 ms.
 
 Anti-aliasing (``aa``), same measure (quieter machine): none ~41 ms, FXAA (a post pass) +24 ms
 (+58 %), SSAA (2x2 supersampling, box-filtered down with PIL) +135 %; pyvista's default MSAA
@@ -226,7 +226,7 @@ class Scene:
             for sub, cull, sub_crease in split:
                 if len(sub):
                     part = make_part(self, name, mat, sub, points, normals, uv, sub_crease,
-                                           cull, channel_index)
+                                     cull, channel_index)
                     ren.AddActor(part.actor)
                     self._parts.append(part)
 

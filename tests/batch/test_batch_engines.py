@@ -128,7 +128,8 @@ def test_ctrl_c_removes_the_files_a_stopped_worker_was_writing(tiny_sweep, tmp_p
 
 def test_sigint_of_the_command_exits_cleanly(tmp_path):
     """The real command on a pool of two workers, Ctrl-C while it renders: exit 130, only
-    whole files, every label line whole, no temporary file left; a killed run's go on the next run."""
+    whole files, every label line whole, no temporary file left; a killed run's go on the next
+    run."""
     sweep = write_sweep(tmp_path, """\
 name = "many"
 size = [48, 48]
