@@ -27,9 +27,9 @@ opaque part's fragments carry its id as their alpha (they are drawn without blen
 cornea's glints and the backdrop do not write alpha (what is beneath keeps its id; the
 background is 0). What that costs is the ids' reduction (~1 ms at 256x256 under SSAA), where a
 second pass draws every triangle again (11-13 ms). Under SSAA each pixel takes the id most of
-its four samples show (:func:`reduce_ids`). It needs a scene without FXAA (a post pass over the picture) and without translucent parts
-(VTK composites them over the picture in a pass of its own): :func:`ids_problem` says why a
-scene cannot, and :class:`PartMasks` serves there.
+its four samples show (:func:`reduce_ids`). It needs a scene without FXAA (a post pass over
+the picture) and without translucent parts (VTK composites them over the picture in a pass of
+its own): :func:`ids_problem` says why a scene cannot, and :class:`PartMasks` serves there.
 """
 
 from __future__ import annotations
