@@ -76,6 +76,28 @@ def test_broken_facer_extras_are_located(tmp_path):
         load_gltf(path)
 
 
+@pytest.mark.parametrize("values, fragment", [
+    ({"age": 300}, "identity 'x': age: expected a value in 18..85, got 300"),
+    ({"agee": 40}, "unknown identity parameter 'agee'"),
+    ({"melanin": "dark"}, "melanin: expected a number"),
+    ([["age", 40]], 'expected {"name": ..., "values": {parameter: number}}, got list values'),
+])
+def test_a_broken_identity_block_is_located(tmp_path, values, fragment):
+    """Who the face is (``extras.facer.identity``) is checked as an identity file is: an
+    unknown parameter named beside the known ones, a value outside its range refused."""
+    from facer.testrig import test_rig
+
+    path = tmp_path / "who.gltf"
+    write_glb(path, test_rig(8))
+    doc = json.loads(path.read_text())
+    doc["extras"]["facer"]["identity"] = {"name": "x", "values": values}
+    path.write_text(json.dumps(doc))
+    with pytest.raises(FormatError) as err:
+        load_gltf(path)
+    assert "who.gltf: extras.facer.identity: " in str(err.value) and fragment in str(err.value), \
+        str(err.value)
+
+
 JUNK = [-1, 0, 2**40, 1e300, -1e-300, 0.5, "x", "", None, True, [], {}, [0], [1, 2],
         {"a": 1}, [[[]]], "data:,", 3]
 

@@ -137,11 +137,8 @@ def _load_facer(path, face: GltfFace, name: str | None):
         landmarks = {k: int(v) for k, v in x.get("landmarks", {}).items()}
         out = Character(name or x.get("name") or face.name, mesh, morphs, skeleton, skin,
                         rig=rig, au_map=au_map, landmarks=landmarks)
-        if x.get("identity"):
-            from facer.identity.params import Identity
-
-            ident = x["identity"]
-            out.identity = Identity(dict(ident["values"]), name=str(ident.get("name", "")))
+        if x.get("identity") is not None:
+            out.identity = _identity(x["identity"], fail)
         return out
     except FormatError as err:
         if err.path is None:
@@ -157,3 +154,19 @@ def _load_facer(path, face: GltfFace, name: str | None):
         if isinstance(err, FacerError):
             raise fail(f"extras.facer: {err}") from None
         raise
+
+
+def _identity(block, fail):
+    """The :class:`~facer.identity.params.Identity` of an ``extras.facer.identity`` block
+    (``{"name": ..., "values": {parameter: number}}``), checked as an identity file is."""
+    from facer.errors import FacerError
+    from facer.identity.params import Identity
+
+    if not isinstance(block, dict) or not isinstance(block.get("values"), dict):
+        got = type(block.get("values") if isinstance(block, dict) else block).__name__
+        raise fail(f"extras.facer.identity: expected {{\"name\": ..., \"values\": {{parameter: "
+                   f"number}}}}, got {got} values")
+    try:
+        return Identity(dict(block["values"]), name=str(block.get("name", "")))
+    except FacerError as err:
+        raise fail(f"extras.facer.identity: {err}") from None
