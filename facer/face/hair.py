@@ -60,11 +60,12 @@ __all__ = ["HAIRLINE", "LONG_HAIRLINE", "HairStyle", "DEFAULT_STYLE", "hair_deca
 
 #: The hairline: (|azimuth| degrees, height y on the skin in cm). Forehead, the corners of
 #: the temples' recession, the sideburn (in front of the ear, down to about the tragus's
-#: top), up and over the ear, and down behind it to the nape.
+#: top), up and over the ear (clear of its back edge, 118 degrees), and down behind it to a
+#: broad nape (within 2 cm of its lowest point from 140 degrees on).
 HAIRLINE = (
     (0.0, 7.7), (16.0, 7.8), (30.0, 8.3), (40.0, 8.2), (50.0, 7.3), (60.0, 5.9),
     (68.0, 4.3), (74.0, 2.4), (79.0, 1.2), (84.0, 1.1), (88.0, 2.6), (92.0, 4.0),
-    (100.0, 4.6), (114.0, 4.6), (126.0, 3.2), (140.0, 0.0), (154.0, -3.0), (166.0, -4.4),
+    (100.0, 4.6), (114.0, 4.6), (126.0, 3.0), (140.0, -2.4), (154.0, -4.0), (166.0, -4.6),
     (180.0, -4.8),
 )
 #: Hair thickness (|azimuth| degrees, cm): fullest over the top and back of the crown.

@@ -107,6 +107,20 @@ def test_the_hair_covers_the_scalp_down_to_its_hairline(face):
     assert face_side[:, 1].min() > brow
 
 
+def test_the_nape_hairline_is_broad(face):
+    """Seen from behind, the hair ends in a broad curve across the nape, not a point: halfway
+    round from behind the ear to the middle (135-155 degrees of azimuth) it comes down to
+    within 2 cm of its lowest point at the middle."""
+    from facer.face.sculpt import RAY_ORIGIN
+
+    hair = face.mesh.points[face.mesh.part_vertices("hair")]
+    q = hair - np.asarray(RAY_ORIGIN)
+    phi = np.abs(np.degrees(np.arctan2(q[:, 0], q[:, 2])))
+    middle = hair[phi >= 170, 1].min()
+    for lo, hi in ((135, 145), (145, 155)):
+        assert hair[(phi >= lo) & (phi < hi), 1].min() < middle + 2.0, (lo, hi)
+
+
 def test_the_hair_is_a_shell_over_the_skin(face):
     """Every hair vertex stands over the sculpted skin (not under it by more than the chords
     of the coarse test grid's scalp triangles), its full thickness 4-9 mm over the crown,
