@@ -76,8 +76,9 @@ def make_part(scene, name, mat, tris, points, normals, uv, crease, cull,
     # blend every fragment it writes); set per draw, since VTK keeps blending on
     p.target = scene._look.morph_targets.get(name)
     translucent = mat.opacity < 1.0 or (p.target is not None and p.target.opacity < 1.0)
-    # a scene drawing ids: opaque parts write theirs as alpha, the others none
-    names_pixels = scene._id_of is not None and not translucent and not mat.glint_only
+    # a scene drawing ids (it has no translucent part: masks.ids_problem) writes each part's
+    # id as its alpha, except the cornea's glints
+    names_pixels = scene._id_of is not None and not mat.glint_only
     mapper.AddObserver("UpdateShaderEvent", blend_setter(
         scene, translucent, None if scene._id_of is None else names_pixels))
     actor = vtkActor()

@@ -136,6 +136,7 @@ class Scene:
         self._on_vtk_error = error_collector(self._errors)
         self._backdrop = None
         self._id_of: dict[str, int] | None = None  # part name -> id, when drawing ids
+        self._ids_drawn: np.ndarray | None = None  # (h, w) alpha of the last render (ids)
         if ids:
             problem = ids_problem(character, aa)
             if problem is not None:
@@ -451,7 +452,7 @@ class Scene:
         ``ids=True``."""
         if self._id_of is None:
             raise RenderError("this scene does not draw part ids (make it with ids=True)")
-        drawn = getattr(self, "_ids_drawn", None)
+        drawn = self._ids_drawn
         if drawn is None:
             raise RenderError("no part ids yet: render a frame first")
         return reduce_ids(drawn[::-1], self._ss)
