@@ -266,10 +266,10 @@ def test_plane_for_the_test_rig():
                                atol=1e-12)
     np.testing.assert_allclose(plane.blend([(0, 0)])[0], face.dofs.defaults, atol=1e-15)
     i = face.dofs.index("smile_L")
-    assert happy[i] == pytest.approx(0.75)  # AU12 at D through the rig's AU12L gain 1.0
+    assert happy[i] == pytest.approx(0.95)  # AU12 at E through the rig's AU12L gain 1.0
     # half-way to happiness is half the smile (radius is intensity)
     half = plane.blend([(0.4, 0.225)])[0]
-    assert half[i] == pytest.approx(0.375)
+    assert half[i] == pytest.approx(0.475)
     frame = face.evaluate(plane.blend(RNG.uniform(-1, 1, (4, 2))))
     assert len(frame) == 4
 

@@ -142,7 +142,10 @@ def test_aus_read_back_as_the_face_shows_them(rendered):
     from facer.emotion import load_presets
 
     preset = load_presets()["happiness"]
-    for key, value in preset.aus.items():
+    # AU25 (lips_part 1.0) and AU26B (+0.07) together ask lips_part for 1.07; the DOF stops
+    # at 1, so the face shows the lips parted as far as AU25 at 0.93 parts them alone
+    shown = dict(preset.aus, AU25=0.93)
+    for key, value in shown.items():
         assert happy["aus"][key] == pytest.approx(value, abs=2e-3), key
     assert (happy["valence"], happy["arousal"]) == pytest.approx(preset.at)
     assert happy["preset_weights"] == {"happiness": 1.0}

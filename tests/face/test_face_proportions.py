@@ -257,7 +257,7 @@ def test_at_rest_the_brow_rises_from_its_head_to_its_tail(face, rest):
 
 
 def test_the_smile_lifts_and_widens_the_mouth(face, rest, au_frame):
-    """At the happiness preset's intensity (12D) the corners rise more than 0.12 E and the
+    """At the closed smile's intensity (12D) the corners rise more than 0.12 E and the
     mouth widens by more than 0.13 E (they rose 0.114 E and widened 0.118 E, and the smile
     read as a smirk); AU6 narrows the eye from below by more than 0.06 E (it was 0.052 E)."""
     lm = face.landmarks
@@ -268,6 +268,30 @@ def test_the_smile_lifts_and_widens_the_mouth(face, rest, au_frame):
     width = lambda q: q[lm["lip_corner_L"], 0] - q[lm["lip_corner_R"], 0]  # noqa: E731
     assert (width(p) - width(rest)) / E > 0.13
     assert (_gap(face, au_frame("6").points[0].astype(np.float64)) - _gap(face, rest)) / E < -0.06
+
+
+def test_the_happiness_preset_smiles_with_the_upper_teeth_showing(face, rest, au_frame):
+    """The happiness preset is the open Duchenne smile (6+12+25 with the jaw let down a
+    little): the lips part in the middle by more than 0.8 cm and the upper incisors' tips come
+    down more than 3 mm below the upper lip's edge, with the corners higher than at rest; its
+    closed_smile variant keeps the lips together. (With the closed smile a photo-trained
+    expression classifier read 2 of 8 faces as happy, with the open one 5.)"""
+    from facer.emotion import load_presets
+
+    lm = face.landmarks
+    preset = load_presets()["happiness"]
+    upper = part_vertices(face, "teeth_upper")
+    incisors = upper[np.abs(rest[upper, 0]) < 0.5]
+    for code, parted in ((preset.code, True), (preset.variant("closed_smile").code, False)):
+        p = au_frame(code).points[0].astype(np.float64)
+        gap = p[lm["stomion_upper"], 1] - p[lm["stomion_lower"], 1]
+        shown = p[lm["stomion_upper"], 1] - p[incisors, 1].min()
+        if parted:
+            assert gap > 0.8 and shown > 0.3, (gap, shown)
+        else:
+            assert gap < 0.05, gap
+        for side in "LR":
+            assert p[lm[f"lip_corner_{side}"], 1] > rest[lm[f"lip_corner_{side}"], 1] + 0.5
 
 
 @pytest.mark.parametrize("code", ["26C", "26E"])

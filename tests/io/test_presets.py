@@ -20,7 +20,7 @@ SHIPPED = Path(__file__).resolve().parents[2] / "presets" / "emotions"
 # (valence, arousal) and the prototype AU numbers from docs/facs.md
 EXPECTED = {
     "neutral": ((0.0, 0.0), set()),
-    "happiness": ((0.80, 0.45), {6, 12}),
+    "happiness": ((0.80, 0.45), {6, 12, 25, 26}),
     "sadness": ((-0.65, -0.30), {1, 4, 15}),
     "surprise": ((0.15, 0.85), {1, 2, 5, 26}),
     "fear": ((-0.40, 0.70), {1, 2, 4, 5, 7, 20, 26}),
@@ -49,6 +49,8 @@ def test_the_shipped_presets():
     assert presets["contempt"].variants["trace"] == parse_code("R12A+R14A")  # the prototype
     assert set(presets["contempt"].aus) == {"AU12R", "AU14R"}  # one-sided, as in FACS
     assert "Russell" in presets["happiness"].source and "Ekman" in presets["happiness"].source
+    # the open Duchenne smile (6+12+25, lips parted by the jaw); the closed prototype is kept
+    assert presets["happiness"].variants["closed_smile"] == parse_code("6C+12D")
     assert "estimate" in presets["disgust"].source
     assert {"chin_raised", "nasolabial"} <= set(presets["sadness"].variants)
     assert presets["sadness"].variants["nasolabial"].keys() == {"AU4", "AU15", "AU11"}

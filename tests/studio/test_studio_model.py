@@ -84,7 +84,7 @@ def test_plane_pick_shows_the_planes_blend_and_weights(model):
     model.pick((0.8, 0.45))  # the happiness preset's point
     assert model.source == "plane"
     assert model.weights == pytest.approx({"happiness": 1.0})
-    assert model.code() == "6C+12D"
+    assert model.code() == "6C+12E+25+26B"
     np.testing.assert_allclose(model.dof_values(), model.plane().blend([[0.8, 0.45]]))
     model.pick((0.5, 0.3))
     assert sum(model.weights.values()) == pytest.approx(1.0)
@@ -99,8 +99,8 @@ def test_plane_pick_shows_the_planes_blend_and_weights(model):
 def test_preset_load_and_variant(model):
     p = model.load_preset("happiness")
     assert model.code() == p.code and model.point == p.at
-    model.load_preset("happiness", "open_smile")
-    assert model.code() == "6C+12D+25"
+    model.load_preset("happiness", "closed_smile")
+    assert model.code() == "6C+12D"
 
 
 def test_save_preset_writes_a_valid_file_and_refuses_clashes(model):

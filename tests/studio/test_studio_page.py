@@ -282,14 +282,15 @@ def choose(page, label: str, option: str) -> None:
 
 def test_a_preset_and_its_variant_load_onto_the_sliders(page, workdir):
     choose(page, "preset", "happiness")
-    wait_until(lambda: page.get_by_label("FACS code").input_value() == "6C+12D")
+    wait_until(lambda: page.get_by_label("FACS code").input_value() == "6C+12E+25+26B")
+    assert page.get_by_label("AU25", exact=True).input_value() == "1"
     assert page.get_by_label("preset name").input_value() == "happiness"
     assert page.get_by_label("valence", exact=True).input_value() == "0.8"
     assert page.get_by_label("point").inner_text().startswith("happiness: valence +0.80")
     assert page.get_by_label("preset weights").inner_text().strip() == ""
-    choose(page, "variant", "open_smile")
-    wait_until(lambda: page.get_by_label("FACS code").input_value() == "6C+12D+25")
-    assert page.get_by_label("AU25", exact=True).input_value() == "1"
+    choose(page, "variant", "closed_smile")
+    wait_until(lambda: page.get_by_label("FACS code").input_value() == "6C+12D")
+    assert page.get_by_label("AU25", exact=True).input_value() == "0"
     page.screenshot(path=workdir / "studio-preset-variant.png")
 
 
