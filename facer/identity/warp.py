@@ -72,7 +72,7 @@ _FOLD_GATE = (1.22, 1.6)
 
 _OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
             "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
-            "eye_size", "lid_fold", "neck_width", "neck_length", "brow_lift")
+            "eye_size", "lid_fold", "neck_width", "neck_length", "brow_lift", "lower_face")
 
 
 def effective(identity: Identity) -> dict[str, float]:
@@ -99,6 +99,9 @@ def effective(identity: Identity) -> dict[str, float]:
     e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
     # feminine brows sit higher and are finer; masculine ones lower and heavier
     e["brow_lift"] = 0.9 * sex
+    # a feminine lower face tapers from the cheekbones to the chin: the cheeks beside and below
+    # the mouth come in (masculine faces are broad there through jaw_width already)
+    e["lower_face"] = 0.8 * max(sex, 0.0)
     e["lid_fold"] = v["lid_fold"] + 0.4 * old + 0.15 * adip
     e["neck_width"] = v["neck_width"] - 0.6 * sex + 0.5 * adip + 0.15 * old
     e["neck_length"] = v["neck_length"] + 0.3 * sex - 0.25 * adip - 0.2 * old
@@ -173,6 +176,8 @@ class IdentityWarp:
                 move(jowl, (1.6, 1.4, 2.0), (0.12 * sx, -0.35, 0), old)
                 move(off(jowl, (0.4 * sx, -0.3, -1.8)), (2.0, 1.6, 2.5), (0.6 * sx, -0.2, 0.2),
                      adip)
+                move(off(jowl, (0.5 * sx, 0.4, -1.6)), (2.2, 2.0, 2.6), (-0.6 * sx, 0, 0),
+                     e["lower_face"])
             if has(f"brow_outer_{s}"):
                 move(lm[f"brow_outer_{s}"], (1.2, 0.8, 1.5), (0, -0.18, 0), old)
             if has(f"lid_lower_{s}"):

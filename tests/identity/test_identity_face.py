@@ -327,3 +327,30 @@ def test_the_neck_varies_below_the_jaw_and_the_head_joint_stays(base):
     man = apply_identity(base, parse_spec("sex=-1,adiposity=0.5"))
     woman = apply_identity(base, parse_spec("sex=1"))
     assert width(man) > 1.1 * width(woman)
+
+
+def _width(face, y: float) -> float:
+    """The face's width (cm) at height ``y``: its front half's skin within 3 mm of ``y``."""
+    p = face.mesh.points.astype(np.float64)
+    q = p[face.mesh.part_vertices("skin")]
+    s = q[(np.abs(q[:, 1] - y) < 0.3) & (q[:, 2] > 2.0)]
+    return float(2.0 * np.abs(s[:, 0]).max())
+
+
+def test_a_feminine_face_tapers_to_the_chin(base):
+    """Below the mouth a feminine face is narrow for its cheekbones (width 1.5 cm below the
+    stomion over the bizygomatic width: under 0.78 at sex=1, it was 0.81, against 0.89 for the
+    default face); a masculine one stays broad there (over 0.95), and sex=0 warps nothing."""
+    lm = base.landmarks
+
+    def taper(face):
+        p = face.mesh.points
+        zy = abs(p[lm["zygion_L"], 0] - p[lm["zygion_R"], 0])
+        return _width(face, p[lm["stomion_upper"], 1] - 1.5) / zy
+
+    feminine = apply_identity(base, parse_spec("sex=1"))
+    masculine = apply_identity(base, parse_spec("sex=-1"))
+    assert taper(feminine) < 0.78 < taper(base) - 0.05
+    assert taper(masculine) > 0.95
+    w = warp_of(base, parse_spec("sex=0"))
+    assert np.abs(w(base.mesh.points) - base.mesh.points).max() < 1e-12
