@@ -126,7 +126,7 @@ def test_huge_numbers_in_clips_are_refused_at_their_value(tmp_path, text, line):
 def test_huge_numbers_in_presets_au_maps_and_the_arkit_table(tmp_path):
     preset = (ROOT / "presets/emotions/happiness.toml").read_text()
     for bad in (preset.replace("at = [", f"at = [{BIG}, 0.1] #", 1),
-                preset.replace('aus = "6C+12D"', f"aus = {{ AU6 = 0.5, AU12 = {BIG} }}", 1)):
+                preset.replace('aus = "6C+12E+25+26B"', f"aus = {{ AU6 = 0.5, AU12 = {BIG} }}", 1)):
         assert bad != preset
         path = _toml(tmp_path, "happiness.toml", bad)
         with pytest.raises(FormatError) as err:

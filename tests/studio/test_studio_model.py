@@ -208,8 +208,8 @@ def test_a_gltf_face_with_one_sided_targets_and_its_own_animation(tmp_path, mode
     with pytest.raises(CodeError) as err:
         m.set_code("26+R12")
     assert err.value.column == 4 and "AU12R" in str(err.value)
-    m.pick((0.8, 0.45))  # happiness: its AU6 is not in this face, AU12 shows on the left
-    assert m.values["AU12L"] == 0.75
+    m.pick((0.8, 0.45))  # happiness: its AU6 and 25 are not in this face, AU12E shows on the left
+    assert m.values["AU12L"] == 0.95 and m.values["AU26"] == 0.35
     player = m.open_clip("open")
     assert m.source == "clip" and player.clip.name == "open"
     start = m.dof_values().copy()
