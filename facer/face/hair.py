@@ -78,13 +78,18 @@ ROWS = 22
 
 
 #: The hairline of the longest style (hair_length 1): a fringe a little lower on the forehead,
-#: the hair over the top of the ear, and down the back of the neck to the nape.
+#: the hair down past the temple, over the ear to the jaw line (a bob), and down the back of the
+#: neck to the nape.
 LONG_HAIRLINE = (
     (0.0, 7.0), (16.0, 7.2), (30.0, 7.6), (40.0, 7.4), (50.0, 6.6), (60.0, 5.3),
-    (68.0, 3.9), (74.0, 2.0), (79.0, 0.6), (84.0, 0.2), (88.0, 1.2), (92.0, 1.6),
-    (100.0, 1.6), (114.0, 0.8), (126.0, -1.6), (140.0, -5.0), (154.0, -8.0), (166.0, -9.2),
+    (68.0, 3.9), (74.0, 1.2), (79.0, -2.6), (84.0, -5.8), (88.0, -6.6), (92.0, -6.8),
+    (100.0, -7.0), (114.0, -7.2), (126.0, -7.6), (140.0, -8.4), (154.0, -9.0), (166.0, -9.4),
     (180.0, -9.5),
 )
+#: Where longer hair stands off the head to fall over the ears (|azimuth| degrees, lift cm):
+#: clear of the ear's outer edge (2 cm from the skin) over its whole height, less in front of it.
+OVER_EARS = ((0.0, 0.0), (70.0, 0.0), (80.0, 0.9), (90.0, 2.3), (120.0, 2.4), (135.0, 1.6),
+             (155.0, 0.9), (180.0, 0.9))
 #: Thickness factor of each hair length (shaved, close crop, short, longer).
 LENGTH_THICKNESS = ((0.0, 0.0), (0.25, 0.3), (0.5, 1.0), (1.0, 1.7))
 #: How far the front hairline rises at recession 1 (|azimuth| degrees, cm on the skin): the
@@ -105,7 +110,7 @@ NARROW = 1.5      # cm: a band of hair narrower than this (along the skin) sinks
 
 class HairStyle(tuple):
     """``(length, recession)``: length 0 shaved, 0.25 close crop, 0.5 short (the built-in
-    face's), 1 longer (to the nape, over the ears' tops); recession 0 a full hairline .. 0.4
+    face's), 1 a bob (over the ears to the jaw line, to the nape); recession 0 a full hairline .. 0.4
     receded temples .. 0.7 a bald crown .. 1 bald on top (a fringe round the sides and back).
     """
 
@@ -240,6 +245,10 @@ def _styled(skin, phi, s, style: HairStyle, origin):
     # and falls fuller over the sides (a bob's silhouette), most toward its ends
     beside = (_smooth((np.abs(deg) - 55.0) / 25.0) * _smooth((150.0 - np.abs(deg)) / 30.0))
     thick = thick + long * 0.45 * beside[None, :] * s
+    # and stands off the sides to fall over the ears, from above them down to its ends
+    over = _periodic(OVER_EARS, deg)[None, :] * _smooth((6.0 - y) / 3.0)
+    # (fully once the hairline is past the ears' middle, so they stay under it)
+    thick = thick + _smooth(long / 0.6) * np.maximum(over - thick, 0.0)
     lower = np.clip((top[None, :] - theta) * radius[None, :] / edge, 0.0, 1.0)
     upper = np.clip((theta - inner[None, :]) * radius[None, :] / EDGE, 0.0, 1.0)
     open_crown = _smooth(spot / 0.08)

@@ -156,6 +156,34 @@ def test_every_style_masks_as_hair(base):
     assert back1 > 1.2 * back0
 
 
+@pytest.mark.render
+def test_the_longest_hair_falls_over_the_ears_and_frames_the_face(base):
+    """hair_length 1 is a bob: from either side, from behind and from 60 and 130 degrees no ear
+    shows (the hair stands off the head over them), and from the front the hair comes down beside the
+    cheeks (hair below the eyes' level, where the short style has none); at 0.5 the ears
+    show."""
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS, PartMasks
+
+    def ids(face, camera):
+        scene = Scene(face, camera=camera, size=(96, 96), aa="none", wrinkle_map_size=32)
+        try:
+            got, _ = PartMasks(scene).render(face.evaluate(None))
+            return got.reshape(96, 96)
+        finally:
+            scene.close()
+
+    long = apply_identity(base, parse_spec("sex=0.9,hair_length=1"))
+    short = apply_identity(base, parse_spec("sex=0.9,hair_length=0.5"))
+    for camera in ("90,0", "-90,0", "180,0", "130,0", "60,10"):
+        assert np.count_nonzero(ids(short, camera) == PART_IDS["ears"]) > 40, camera
+        assert np.count_nonzero(ids(long, camera) == PART_IDS["ears"]) == 0, camera
+    lower = slice(48, 96)   # the front view's lower half: below the eyes
+    beside = {name: np.count_nonzero(ids(f, "front")[lower] == PART_IDS["hair"])
+              for name, f in (("long", long), ("short", short))}
+    assert beside["short"] == 0 and beside["long"] > 150, beside
+
+
 def test_receding_hair_leaves_no_speck(base):
     """From a full hairline to bald, the hair that shows (above the skin) is one piece, except
     for the forelock: as the bald crown meets the receding temples (recession ~0.6) the hair
