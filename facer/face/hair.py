@@ -247,6 +247,10 @@ def _styled(skin, phi, s, style: HairStyle, origin):
     thick = thick + long * 0.45 * beside[None, :] * s
     # and stands off the sides to fall over the ears, from above them down to its ends
     over = _periodic(OVER_EARS, deg)[None, :] * _smooth((6.0 - y) / 3.0)
+    # under a bald top it grows from the fringe's upper edge over 2.5 cm (no shelf of hair;
+    # full above the ears' tops, 3.5 cm under the fringe's edge at recession 1)
+    rise = _smooth((theta - inner[None, :]) * radius[None, :] / 2.5)
+    over = over * (1.0 - _smooth(spot / 0.08) * (1.0 - rise))
     # (fully once the hairline is past the ears' middle, so they stay under it)
     thick = thick + _smooth(long / 0.6) * np.maximum(over - thick, 0.0)
     lower = np.clip((top[None, :] - theta) * radius[None, :] / edge, 0.0, 1.0)
@@ -256,7 +260,7 @@ def _styled(skin, phi, s, style: HairStyle, origin):
     base = H0 + (STUBBLE - H0) * (1.0 - _smooth(length / 0.25))
     lift = base + thick * env
     # where the band has closed (the bald top) the hair lies under the skin
-    gone = 1.0 - _smooth(band * radius / NARROW)
+    gone = 1.0 - _smooth(band * radius / (NARROW * (1.0 + 0.6 * long)))
     lift = lift + gone[None, :] * (HIDE - lift)
     crown = base + _periodic(THICKNESS, np.zeros(1))[0] * grow
     crown = crown + open_crown * (HIDE - crown)

@@ -178,17 +178,23 @@ def test_the_longest_hair_falls_over_the_ears_and_frames_the_face(base):
     for camera in ("90,0", "-90,0", "180,0", "130,0", "60,10"):
         assert np.count_nonzero(ids(short, camera) == PART_IDS["ears"]) > 40, camera
         assert np.count_nonzero(ids(long, camera) == PART_IDS["ears"]) == 0, camera
+    bald = apply_identity(base, parse_spec("hair_length=1,hair_recession=1"))
+    for camera in ("90,0", "180,0"):   # a bald top's long fringe covers them too
+        assert np.count_nonzero(ids(bald, camera) == PART_IDS["ears"]) == 0, camera
     lower = slice(48, 96)   # the front view's lower half: below the eyes
     beside = {name: np.count_nonzero(ids(f, "front")[lower] == PART_IDS["hair"])
               for name, f in (("long", long), ("short", short))}
     assert beside["short"] == 0 and beside["long"] > 150, beside
 
 
-def test_receding_hair_leaves_no_speck(base):
-    """From a full hairline to bald, the hair that shows (above the skin) is one piece, except
-    for the forelock: as the bald crown meets the receding temples (recession ~0.6) the hair
-    on the front of the top is left as an island, which shrinks and thins away as the band
-    closes, gone by 0.7 (a narrow band sinks into the skin): never a full-thickness speck."""
+@pytest.mark.parametrize("length, gone_by", [(0.5, 0.7), (1.0, 0.75)])
+def test_receding_hair_leaves_no_speck(base, length, gone_by):
+    """From a full hairline to bald, the hair that shows (above the skin's rim lift) is one
+    piece, except for the forelock: as the bald crown meets the receding temples (recession
+    ~0.6) the hair on the front of the top is left as an island, which shrinks and thins away
+    as the band closes, gone by 0.7 (0.75 for the longest hair, whose band is wider: a narrow
+    band sinks into the skin; at length 1 a speck of 8 vertices stayed at 0.75): never a
+    full-thickness speck."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -196,20 +202,22 @@ def test_receding_hair_leaves_no_speck(base):
     phi = np.degrees(np.linspace(-np.pi, np.pi, hair_mod.COLUMNS, endpoint=False))
     last = None
     for rec in np.arange(0.0, 1.0001, 0.01):
-        decal = hair_mod.hair_decal(skin, style=hair_mod.HairStyle(0.5, float(rec)))
+        decal = hair_mod.hair_decal(skin, style=hair_mod.HairStyle(length, float(rec)))
         lift = np.broadcast_to(np.asarray(decal.lift, float), (decal.n,))
-        tris = decal.triangles[(lift[decal.triangles] > 0.05).all(axis=1)]
-        shown = np.unique(tris)
-        a = np.concatenate([tris[:, 0], tris[:, 1], tris[:, 2]])
-        b = np.concatenate([tris[:, 1], tris[:, 2], tris[:, 0]])
-        graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(decal.n, decal.n))
+        up = lift > hair_mod.H0 + 0.005        # above the rim's lift: the hair shows
+        shown = np.flatnonzero(up)
+        t = decal.triangles
+        a = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
+        b = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
+        keep = up[a] & up[b]
+        graph = coo_matrix((np.ones(keep.sum()), (a[keep], b[keep])), shape=(decal.n, decal.n))
         _, label = connected_components(graph, directed=False)
         pieces = sorted((shown[label[shown] == k] for k in np.unique(label[shown])), key=len)
-        where = f"hair_recession={rec:.2f}"
+        where = f"hair_length={length},hair_recession={rec:.2f}"
         assert len(pieces) <= 2, where
         if len(pieces) == 2:
             island = pieces[0]
-            assert round(rec, 2) < 0.7, where
+            assert round(rec, 2) < gone_by, where
             assert np.abs(phi[(island - 1) % hair_mod.COLUMNS]).max() < 40.0, where
             assert last is None or len(island) <= last, where          # it only shrinks
             if len(island) < 150:
