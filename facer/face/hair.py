@@ -104,8 +104,9 @@ BALD = ((0.0, 8.0), (50.0, 8.0), (62.0, 5.2), (70.0, 5.0), (78.0, 5.7), (90.0, 6
 CROWN_Y = 13.0    # cm: above the top of the head (no bald crown)
 STUBBLE = 0.11    # cm: the lift of a shaved head's stubble over the skin
 HIDE = -0.45      # cm: where hair that a style has not lies (under the skin, unseen)
-NARROW = 1.5      # cm: a band of hair narrower than this (along the skin) sinks into it, so
-                  # the closing band thins away (no island of a forelock, no tuft at its ends)
+NARROW = 1.5      # cm (x 1.6 for the longest hair): a band of hair narrower than this (along
+                  # the skin) sinks into it, so the closing band thins away (no island of a
+                  # forelock, no tuft at its ends)
 
 
 class HairStyle(tuple):
