@@ -34,7 +34,8 @@ the front hairline (:data:`HAIRLINE` moved toward :data:`LONG_HAIRLINE` as the l
 crown, :data:`CROWN_Y`, down toward :data:`BALD` as recession goes from 0.3 to 1)::
 
     theta(s, phi) = theta_b + s max(theta_t - theta_b, 0.04)
-    h = base + T(phi) G(length) (1 - 0.35 recession) E_lower E_upper (+ the hang of longer hair)
+    h = base + T(phi) G(length) (1 - 0.35 recession) E_lower E_upper
+        (+ the hang of longer hair and its stand-off over the ears, OVER_EARS)
 
 ``G`` the thickness factor (:data:`LENGTH_THICKNESS`: 0 shaved, 0.3 close crop, 1 short, 1.7
 longer), ``base`` the stubble's lift (:data:`STUBBLE`) when shaved, ``E`` the rounding at
