@@ -156,6 +156,15 @@ class IdentityWarp:
                 bm = lm[f"brow_mid_{s}"]
                 move(off(bm, (0.3 * sx, 0.1, 0)), (1.5, 0.8, 1.3), (0, 0.16, 0), e["brow_lift"])
                 scale(bm, (1.7, 0.55, 1.3), bm, (0, -0.3, 0), e["brow_lift"])
+                if has(f"brow_inner_{s}", f"brow_outer_{s}"):
+                    # feminine brows finer from head to tail and arched (the peak two thirds
+                    # of the way out, the tail lower); masculine ones heavier and straighter
+                    bi, bo = lm[f"brow_inner_{s}"], lm[f"brow_outer_{s}"]
+                    peak = bm + 0.55 * (bo - bm)
+                    for q in (bi + 0.35 * (bm - bi), peak):
+                        scale(q, (0.9, 0.55, 1.3), q, (0, -0.4, 0), e["brow_lift"])
+                    move(off(peak, (0, 0.1, 0)), (0.8, 0.6, 1.2), (0, 0.18, 0), e["brow_lift"])
+                    move(bo, (0.6, 0.5, 1.2), (0, -0.06, 0), e["brow_lift"])
                 move(off(lm[f"brow_mid_{s}"], (0, 0.1, -0.3)), (1.6, 0.7, 1.4), (0, 0.05, 0.45),
                      e["brow_ridge"])
             if has(f"cheekbone_{s}"):

@@ -354,3 +354,23 @@ def test_a_feminine_face_tapers_to_the_chin(base):
     assert taper(masculine) > 0.95
     w = warp_of(base, parse_spec("sex=0"))
     assert np.abs(w(base.mesh.points) - base.mesh.points).max() < 1e-12
+
+
+def test_feminine_brows_are_finer_and_arched(base):
+    """The brows' height (top to bottom edge) at the middle and two thirds out: at sex=1 under
+    0.85 and 0.92 of the default face's, at sex=-1 over 1.15 of it; the feminine tail falls
+    more from the peak than the default's (the middle's scaling alone thinned them less and
+    left them straight)."""
+    brows = part_vertices(base, "brows")
+
+    def profile(face):
+        p = face.mesh.points.astype(np.float64)[brows]
+        p = p[p[:, 0] > 0]
+        near = [p[np.abs(p[:, 0] - x) < 0.15] for x in (3.2, 4.0, 4.6)]
+        return [float(np.ptp(n[:, 1])) for n in near], [float(n[:, 1].mean()) for n in near]
+
+    (h0, y0), (h1, y1), (hm, _) = (profile(apply_identity(base, parse_spec(s)))
+                                   for s in ("sex=0", "sex=1", "sex=-1"))
+    assert h1[0] < 0.85 * h0[0] and h1[1] < 0.92 * h0[1], (h0, h1)
+    assert hm[0] > 1.15 * h0[0] and hm[1] > 1.15 * h0[1], (h0, hm)
+    assert y1[0] - y1[2] > (y0[0] - y0[2]) + 0.05
