@@ -72,7 +72,8 @@ _FOLD_GATE = (1.22, 1.6)
 
 _OFFSETS = ("brow_ridge", "forehead_slope", "cheekbones", "jaw_width", "jaw_angle", "chin",
             "nose_length", "nose_width", "nose_bridge", "nose_tip", "lip_fullness", "lip_width",
-            "eye_size", "lid_fold", "neck_width", "neck_length", "brow_lift", "lower_face")
+            "eye_size", "lid_fold", "neck_width", "neck_length", "brow_lift", "brow_fine",
+            "lower_face")
 
 
 def effective(identity: Identity) -> dict[str, float]:
@@ -99,6 +100,7 @@ def effective(identity: Identity) -> dict[str, float]:
     e["head_height"] = v["head_height"] * (1.0 - 0.03 * sex)
     # feminine brows sit higher and are finer; masculine ones lower and heavier
     e["brow_lift"] = 0.9 * sex
+    e["brow_fine"] = 0.9 * max(sex, 0.0)     # and arched (masculine ones keep their shape)
     # a feminine lower face tapers from the cheekbones to the chin: the cheeks beside and below
     # the mouth come in (masculine faces are broad there through jaw_width already)
     e["lower_face"] = 0.8 * max(sex, 0.0)
@@ -158,13 +160,13 @@ class IdentityWarp:
                 scale(bm, (1.7, 0.55, 1.3), bm, (0, -0.3, 0), e["brow_lift"])
                 if has(f"brow_inner_{s}", f"brow_outer_{s}"):
                     # feminine brows finer from head to tail and arched (the peak two thirds
-                    # of the way out, the tail lower); masculine ones heavier and straighter
+                    # of the way out, the tail lower)
                     bi, bo = lm[f"brow_inner_{s}"], lm[f"brow_outer_{s}"]
                     peak = bm + 0.55 * (bo - bm)
                     for q in (bi + 0.35 * (bm - bi), peak):
-                        scale(q, (0.9, 0.55, 1.3), q, (0, -0.4, 0), e["brow_lift"])
-                    move(off(peak, (0, 0.1, 0)), (0.8, 0.6, 1.2), (0, 0.18, 0), e["brow_lift"])
-                    move(bo, (0.6, 0.5, 1.2), (0, -0.06, 0), e["brow_lift"])
+                        scale(q, (0.9, 0.55, 1.3), q, (0, -0.4, 0), e["brow_fine"])
+                    move(off(peak, (0, 0.1, 0)), (0.8, 0.6, 1.2), (0, 0.18, 0), e["brow_fine"])
+                    move(bo, (0.6, 0.5, 1.2), (0, -0.06, 0), e["brow_fine"])
                 move(off(lm[f"brow_mid_{s}"], (0, 0.1, -0.3)), (1.6, 0.7, 1.4), (0, 0.05, 0.45),
                      e["brow_ridge"])
             if has(f"cheekbone_{s}"):

@@ -358,9 +358,9 @@ def test_a_feminine_face_tapers_to_the_chin(base):
 
 def test_feminine_brows_are_finer_and_arched(base):
     """The brows' height (top to bottom edge) at the middle and two thirds out: at sex=1 under
-    0.85 and 0.92 of the default face's, at sex=-1 over 1.15 of it; the feminine tail falls
-    more from the peak than the default's (the middle's scaling alone thinned them less and
-    left them straight)."""
+    0.85 and 0.92 of the default face's, at sex=-1 over it; the feminine tail falls more from
+    the peak than the default's (the middle's scaling alone thinned them less and left them
+    straight)."""
     brows = part_vertices(base, "brows")
 
     def profile(face):
@@ -372,5 +372,5 @@ def test_feminine_brows_are_finer_and_arched(base):
     (h0, y0), (h1, y1), (hm, _) = (profile(apply_identity(base, parse_spec(s)))
                                    for s in ("sex=0", "sex=1", "sex=-1"))
     assert h1[0] < 0.85 * h0[0] and h1[1] < 0.92 * h0[1], (h0, h1)
-    assert hm[0] > 1.15 * h0[0] and hm[1] > 1.15 * h0[1], (h0, hm)
+    assert hm[0] > h0[0] and hm[1] > h0[1], (h0, hm)   # masculine ones heavier
     assert y1[0] - y1[2] > (y0[0] - y0[2]) + 0.05
