@@ -2,8 +2,8 @@
 
 :func:`assemble` returns a :class:`FaceGeometry`: one vertex array holding every part (the
 skin first, then the decals riding on it: brows with their tufts' volume, lashes, lips, the
-mouth's lining, the scalp hair; then eyeballs with their corneas, ears, teeth, gums, tongue and
-the mouth interior), the triangles of each part, and what the muscles and the rig need (slit
+mouth's lining, the scalp hair; then eyeballs with their corneas, the eyes' sockets, ears,
+teeth, gums, tongue and the mouth interior), the triangles of each part, and what the muscles and the rig need (slit
 sides, the lid rigs, the mouth frame).
 """
 
@@ -228,6 +228,21 @@ def assemble(resolution: int) -> FaceGeometry:
         add(f"eye_{eye.side}", p, nrm, tri, eye_parts)
         p, nrm, tri = cornea_mod.cornea_mesh(eye)
         add(f"eye_{eye.side}", p, nrm, tri, {"cornea": np.arange(tri.shape[0])})
+    # the sockets stay under the skin in every lid state the targets reach (closed, raised,
+    # squeezed): the skin of each, stacked
+    lid_states = (eyes_mod.OPEN, eyes_mod.LidState(close=1.0), eyes_mod.LidState(close=0.5),
+                  eyes_mod.LidState(raise_up=0.35), eyes_mod.LidState(raise_lo=0.5),
+                  eyes_mod.LidState(raise_up=-0.15, raise_lo=0.5),
+                  eyes_mod.LidState(close=1.0, raise_lo=0.5))
+    skin_states = []
+    for state in lid_states:
+        q = pts.copy()
+        for rig in lid_rigs.values():
+            q[rig.region] = eyes_mod.lid_positions(rig, state)
+        skin_states.append(q)
+    for eye in eyes_mod.EYES:
+        p, nrm, tri = eyes_mod.socket_mesh(eye, skin_states, skin.triangles)
+        add(f"socket_{eye.side}", p, nrm, tri, {"socket": np.arange(tri.shape[0])})
     for side, (p, nrm, tri) in ears_mod.ear_meshes().items():
         add(f"ear_{side}", p, nrm, tri, {"ears": np.arange(tri.shape[0])})
     for upper_row, name in ((True, "teeth_upper"), (False, "teeth_lower")):

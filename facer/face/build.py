@@ -221,7 +221,7 @@ def _skin_weights(g: FaceGeometry, skeleton: Skeleton) -> Skin:
         w[vp[f"eye_{side}"], 0] = 1.0
     for part, joint in (("teeth_upper", "head"), ("teeth_lower", "jaw"), ("gums_upper", "head"),
                         ("gums_lower", "jaw"), ("tongue", "jaw"), ("ear_L", "head"),
-                        ("ear_R", "head")):
+                        ("ear_R", "head"), ("socket_L", "head"), ("socket_R", "head")):
         idx[vp[part], 0] = J[joint]
         w[vp[part], 0] = 1.0
     for decal, index in g.decals:
@@ -289,7 +289,7 @@ def _parts_and_landmarks(g: FaceGeometry):
     fr = Context(g.points[:ns], g.normals[:ns], g.skin.side("mouth"), g.mouth, {}).design().frame
     parts = {name: g.parts[name] for name in ("skin", "brows", "eyelashes", "lips", "sclera",
                                               "iris", "pupil", "teeth", "gums",
-                                              "tongue", "cornea", "hair", "ears")}
+                                              "tongue", "cornea", "hair", "ears", "socket")}
     parts["mouth"] = np.concatenate([g.parts["mouth"], g.parts["mouth_interior"]])
 
     front = np.flatnonzero(p[:ns, 2] > 4.0)
@@ -388,7 +388,8 @@ def eye_slit_vertices(face: Character, side: str) -> tuple[np.ndarray, np.ndarra
 
 
 def part_vertices(face: Character, name: str) -> np.ndarray:
-    """Vertex indices of a component: "eye_L", "eye_R" (eyeball and cornea), "ear_L", "ear_R",
+    """Vertex indices of a component: "eye_L", "eye_R" (eyeball and cornea), "socket_L",
+    "socket_R", "ear_L", "ear_R",
     "teeth_upper", "teeth_lower", "gums_upper", "gums_lower", "tongue", "mouth_interior",
     "brows", "lips", "hair"."""
     return geometry_of(face).vertex_part[name]

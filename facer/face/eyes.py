@@ -38,7 +38,7 @@ import numpy as np
 from facer.face.sculpt import EYE_CENTRES, EYE_RADIUS, LID_RADIUS
 
 __all__ = ["Eye", "EYES", "LidState", "OPEN", "fissure_margins", "lid_positions",
-           "eyeball_mesh", "gaze_rotation", "MARGIN_GAP", "FIXATION"]
+           "eyeball_mesh", "socket_mesh", "gaze_rotation", "MARGIN_GAP", "FIXATION"]
 
 #: Lid margins rest this far outside the eyeball surface (cm).
 MARGIN_GAP = 0.035
@@ -266,3 +266,83 @@ def eyeball_mesh(eye: Eye, rings: int = 22, segments: int = 36):
     dirs = dirs @ gaze_rotation(eye).T
     points = eye.centre + EYE_RADIUS * dirs
     return points, dirs.copy(), tri, parts
+
+
+#: Half-angles (rad) of the window the socket leaves open in front of the eyeball: toward the
+#: ear, the nose, up and down (the fissure's ends and its open margins, and a margin of 0.12).
+SOCKET_WINDOW = (BETA_OUT + 0.12, -BETA_IN + 0.12, UPPER_OPEN + 0.45, LOWER_OPEN + 0.2)
+
+
+def _ray_reach(origin: np.ndarray, dirs: np.ndarray, points: np.ndarray,
+               triangles: np.ndarray, chunk: int = 64) -> np.ndarray:
+    """(k,) distance from ``origin`` along unit ``dirs`` (k, 3) to the first of ``triangles``
+    (m, 3) over ``points`` (n, 3) (inf where a ray meets none): Moller-Trumbore, ``chunk``
+    rays against every triangle at a time."""
+    a, b, c = (points[triangles[:, i]] for i in range(3))
+    e1, e2 = b - a, c - a
+    tv = origin - a                                   # (m, 3)
+    qv = np.cross(tv, e1)
+    t_num = np.einsum("ij,ij->i", e2, qv)             # (m,)
+    out = np.full(len(dirs), np.inf)
+    for s0 in range(0, len(dirs), chunk):
+        d = dirs[s0:s0 + chunk]                       # (c, 3)
+        # det = e1 . (d x e2) = d . (e2 x e1); u = tv . (d x e2) = d . (e2 x tv)
+        det = d @ np.cross(e2, e1).T                  # (c, m)
+        ok = np.abs(det) > 1e-12
+        inv = 1.0 / np.where(ok, det, 1.0)
+        u = (d @ np.cross(e2, tv).T) * inv
+        v = (d @ qv.T) * inv
+        t = t_num[None, :] * inv
+        hit = ok & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > 0.0)
+        out[s0:s0 + chunk] = np.where(hit, t, np.inf).min(axis=1)
+    return out
+
+
+def socket_mesh(eye: Eye, skins, triangles: np.ndarray, rings: int = 16, segments: int = 64):
+    """The eye's socket: the lining round the eyeball behind the lids, normals inward.
+
+    Past the eyeball's edge at the fissure's corners a view runs between the lids and the
+    eyeball into the head; the socket is what it meets there (the conjunctiva in shadow), not
+    the inside of the far side of the head. It covers every direction from the eyeball centre
+    outside :data:`SOCKET_WINDOW` (so it never passes in front of the visible eyeball), at
+    0.06 cm under the skin (where the direction's ray first meets the skin ``triangles``
+    (m, 3), in the nearest of ``skins``: (n, 3) points of the skin in every lid state the
+    face's targets reach), at most 1.6 eyeball radii from the centre and at least half the
+    lid margins' gap over the eyeball (so the closed lids, whose margins rest at the full gap,
+    cover it).
+
+    Returns points (k, 3), normals (k, 3) (toward the centre), triangles (m, 3).
+    """
+    out, inner, up, down = SOCKET_WINDOW
+    f = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
+    c, v = np.cos(f), np.sin(f)          # toward the ear, up
+    h = np.where(c > 0.0, out, inner)
+    w = np.where(v > 0.0, up, down)
+    g0 = 1.0 / np.sqrt((c / h) ** 2 + (v / w) ** 2)
+    u = np.linspace(0.0, 1.0, rings + 1)[:-1]
+    g = g0[None, :] + (np.pi - g0[None, :]) * u[:, None]          # (rings, segments)
+    dirs = np.stack([eye.sign * np.sin(g) * c, np.sin(g) * v, np.cos(g)], -1).reshape(-1, 3)
+    dirs = np.concatenate([dirs, [[0.0, 0.0, -1.0]]])
+    # the skin's distance from the centre along each direction, in its nearest lid state
+    tri = np.asarray(triangles)
+    reach = np.full(len(dirs), np.inf)
+    for points in skins:
+        points = np.asarray(points, float)
+        near = tri[np.linalg.norm(points[tri].mean(axis=1) - eye.centre, axis=1)
+                   < 2.0 * EYE_RADIUS]
+        reach = np.minimum(reach, _ray_reach(eye.centre, dirs, points, near))
+    radius = np.clip(reach - 0.06, EYE_RADIUS + 0.5 * MARGIN_GAP, LID_RADIUS + 0.3)
+    points = eye.centre + radius[:, None] * dirs
+    idx = np.arange(rings * segments).reshape(rings, segments)
+    j = np.arange(segments)
+    jn = (j + 1) % segments
+    tris = []
+    for i in range(rings - 1):
+        a, b, cc, dd = idx[i, j], idx[i + 1, j], idx[i + 1, jn], idx[i, jn]
+        tris += [np.stack([a, cc, b], 1), np.stack([a, dd, cc], 1)]
+    pole = rings * segments
+    tris.append(np.stack([idx[-1, j], idx[-1, jn], np.full(segments, pole)], 1))
+    tri = np.concatenate(tris)
+    if eye.sign < 0:                       # mirrored: keep the winding inward
+        tri = tri[:, [0, 2, 1]]
+    return points, -dirs, tri

@@ -15,7 +15,8 @@ material ``glint_only``), are left out: what shows through them is what the mask
 
 Part ids. The documented parts have fixed ids (:data:`PART_IDS`): 0 background, 1 skin,
 2 brows, 3 sclera, 4 iris, 5 pupil, 6 lips, 7 teeth, 8 tongue, 9 mouth interior (part
-``mouth``), 10 hair, 11 ears, 12 neck, 13 eyelashes, 14 gums. Any other part name gets an id
+``mouth``), 10 hair, 11 ears, 12 neck, 13 eyelashes, 14 gums, 15 socket (the eye's socket,
+seen at the fissure's corners past the eyeball). Any other part name gets an id
 in 64..255 from a CRC-32 of its name (:func:`part_id`; collisions within one face move on to
 the next free id in name order), so the same name maps to the same id on every face and run.
 Triangles in no part are skin. ``depth`` is the window depth 0..1 (1: background), used to
@@ -53,13 +54,13 @@ OPAQUE_BELOW = 0.5
 PART_IDS: dict[str, int] = {
     "background": 0, "skin": 1, "brows": 2, "sclera": 3, "iris": 4, "pupil": 5, "lips": 6,
     "teeth": 7, "tongue": 8, "mouth": 9, "hair": 10, "ears": 11, "neck": 12, "eyelashes": 13,
-    "gums": 14,
+    "gums": 14, "socket": 15,
 }
 _FIXED_COLOURS = {
     0: (0, 0, 0), 1: (224, 172, 140), 2: (90, 56, 30), 3: (240, 240, 240), 4: (40, 120, 200),
     5: (10, 10, 60), 6: (200, 40, 60), 7: (255, 255, 160), 8: (240, 110, 170),
     9: (100, 0, 40), 10: (140, 90, 20), 11: (250, 140, 60), 12: (170, 120, 220),
-    13: (40, 200, 120), 14: (255, 60, 200),
+    13: (40, 200, 120), 14: (255, 60, 200), 15: (120, 60, 50),
 }
 UNKNOWN_IDS = (64, 256)  # ids of parts with other names: [64, 256)
 

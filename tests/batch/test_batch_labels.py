@@ -183,7 +183,7 @@ def test_part_ids_fixed_and_deterministic():
     assert part_ids(list(reversed(names))) == ids
     assert len(set(ids.values())) == len(ids)
     assert len({tuple(c) for c in PALETTE}) == 256
-    assert set(PART_IDS.values()) == set(range(15))
+    assert set(PART_IDS.values()) == set(range(16))
 
 
 def test_without_masks_visibility_comes_from_the_picture_depth(rendered, tmp_path):

@@ -211,3 +211,57 @@ def test_nodding_never_folds_the_skin_under_the_chin(face, rest, au_frame, key):
     under = (c[:, 1] < -8.5) & (c[:, 1] > -15.0) & (c[:, 2] > 1.0)
     turned = np.einsum("ij,ij->i", n0, n1)[under] <= 0.0
     assert not turned.any(), f"{key}: {turned.sum()} triangles under the chin turn over"
+
+
+@pytest.mark.render
+def test_nothing_shows_through_the_corners_of_the_eyes(face, au_frame):
+    """Past the eyeball's edge at the fissure's corners a view runs between the lids and the
+    eyeball into the head: there the eye's socket shows (a shadowed lining), not the background
+    or the far ear through the head: at most 5 pixels of 256x256 per view (without the socket
+    14 to 23 at these views; at 512x512 the masks named 98 pixels of background at the front
+    view's outer corners). Checked from six views, looking aside (AU61) and with the lids
+    closed (AU43: no socket shows)."""
+    from scipy import ndimage
+
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS
+
+    through = [PART_IDS[k] for k in ("ears", "hair", "mouth", "neck")]
+    eyeball = [PART_IDS[k] for k in ("sclera", "iris", "pupil")]
+    socket = 0
+    for code, cameras in (("0", ("front", "25,0", "35,6", "60,0", "35,-15", "35,20")),
+                          ("61", ("front", "35,6")), ("43", ("front", "35,6"))):
+        frame = au_frame(code) if code != "0" else face.evaluate(None)
+        for camera in cameras:
+            with Scene(face, camera=camera, size=(256, 256), aa="none", ids=True) as scene:
+                scene.render(frame, 0)
+                ids = np.asarray(scene.part_ids()).reshape(256, 256)
+            eyes = np.isin(ids, eyeball + [PART_IDS["socket"]])
+            near = ndimage.binary_dilation(eyes, iterations=3) & ~eyes
+            # background inside the head's silhouette is seen through it (beside the far
+            # eye the silhouette's own edge may come within the 3 pixels)
+            hole = ndimage.binary_fill_holes(ids != PART_IDS["background"]) & (ids == 0)
+            seen = np.count_nonzero(np.isin(ids[near], through)) + np.count_nonzero(hole[near])
+            assert seen <= 5, (code, camera, seen)
+            shown = np.count_nonzero(ids == PART_IDS["socket"])
+            if code == "43":
+                assert shown == 0, camera
+            socket += shown
+    assert socket > 50
+
+
+def test_socket_rays_meet_a_sphere_at_its_radius():
+    """The socket's ray casting against a closed mesh it did not make: from an eyeball's
+    centre every ray meets the eyeball's own sphere mesh at its radius (within the facets'
+    sag), and a ray from outside pointing away meets nothing."""
+    from facer.face.eyes import EYES, _ray_reach, eyeball_mesh
+    from facer.face.sculpt import EYE_RADIUS
+
+    eye = EYES[0]
+    p, _, tri, _ = eyeball_mesh(eye)
+    d = np.random.default_rng(3).normal(size=(200, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    reach = _ray_reach(eye.centre, d, p, tri)
+    assert np.all(reach <= EYE_RADIUS + 1e-9) and np.all(reach > 0.985 * EYE_RADIUS)
+    outside = eye.centre + np.array([0.0, 0.0, 3.0])
+    assert np.isinf(_ray_reach(outside, np.array([[0.0, 0.0, 1.0]]), p, tri)).all()
