@@ -118,7 +118,7 @@ DEFAULT_MATERIALS: dict[str, Material] = {
     "tongue": Material((0.72, 0.34, 0.34), specular=0.3, specular_power=30.0),
     "mouth": Material((0.30, 0.07, 0.07), ambient=0.05, specular=0.15, specular_power=20.0),
     # the eye's socket, seen at the fissure's corners past the eyeball: conjunctiva in shadow
-    "socket": Material((0.42, 0.26, 0.25), ambient=0.05, specular=0.1, specular_power=20.0),
+    "socket": Material((0.24, 0.13, 0.12), ambient=0.05, specular=0.1, specular_power=20.0),
     "brows": Material((0.20, 0.14, 0.10), specular=0.06, specular_power=8.0, wrap=0.2),
     "eyelashes": Material((0.08, 0.06, 0.05), specular=0.05),
     # short brown hair: matte, a broad soft sheen, light wrapping through its tips
