@@ -374,3 +374,28 @@ def test_feminine_brows_are_finer_and_arched(base):
     assert h1[0] < 0.85 * h0[0] and h1[1] < 0.92 * h0[1], (h0, h1)
     assert hm[0] > h0[0] and hm[1] > h0[1], (h0, hm)   # masculine ones heavier
     assert y1[0] - y1[2] > (y0[0] - y0[2]) + 0.05
+
+
+@pytest.mark.render
+def test_the_eye_sockets_follow_every_identity(base):
+    """The eye's socket is warped with the face: on large, hooded, aged eyes nothing shows
+    through the fissure's corners (at most 5 pixels of 256x256 per view) and the closed lids
+    cover the socket."""
+    from scipy import ndimage
+
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS
+
+    face = apply_identity(base, parse_spec("eye_size=1,lid_fold=1,age=85"))
+    for aus, camera in (({}, "35,6"), ({}, "35,20"), ({"AU43": 1.0}, "front")):
+        frame = face.evaluate(face.au_map.to_pose(aus, face.dofs) if aus else None)
+        with Scene(face, camera=camera, size=(256, 256), aa="none", ids=True) as scene:
+            scene.render(frame, 0)
+            ids = np.asarray(scene.part_ids()).reshape(256, 256)
+        eyes = np.isin(ids, [PART_IDS[k] for k in ("sclera", "iris", "pupil", "socket")])
+        near = ndimage.binary_dilation(eyes, iterations=3) & ~eyes
+        hole = ndimage.binary_fill_holes(ids != 0) & (ids == 0)
+        through = np.isin(ids[near], [PART_IDS[k] for k in ("ears", "hair", "mouth")])
+        assert np.count_nonzero(through) + np.count_nonzero(hole[near]) <= 5, camera
+        if aus:
+            assert np.count_nonzero(ids == PART_IDS["socket"]) == 0
