@@ -238,9 +238,17 @@ def render_plane(face, presets=None, grid: int = 5, size: int = 160, method: str
             if progress is not None:
                 progress(i + 1, len(points))
     markers = {name: p.at for name, p in plane.presets.items()}
-    title = (f"{getattr(face, 'name', 'face')}: emotion plane, {plane.method} blending, "
-             f"{grid}x{grid}")
+    title = f"{face_title(face)}: emotion plane, {plane.method} blending, {grid}x{grid}"
     return compose_sheet(tiles, grid, markers, title), tiles, plane
+
+
+def face_title(face) -> str:
+    """Who a sheet shows: the identity's name (its spec when it has none) on an identity of
+    the built-in face, else the face's own name."""
+    identity = getattr(face, "identity", None)
+    if identity is not None and not identity.is_default:
+        return identity.name if identity.name != "custom" else identity.spec()
+    return getattr(face, "name", "face")
 
 
 def run(args: argparse.Namespace) -> int:

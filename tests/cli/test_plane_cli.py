@@ -117,3 +117,12 @@ def test_bad_arguments_fail_clearly_and_write_nothing(tmp_path, rig_face, capsys
     assert main(["plane", "-o", str(out), "-q", *argv]) == 2
     assert fragment in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_sheet_names_the_identity_it_shows():
+    from facer.cli.plane import face_title
+    from facer.face import builtin_face
+
+    assert face_title(builtin_face(2000)) == "builtin"
+    assert face_title(builtin_face(2000, identity="young_woman")) == "young_woman"
+    assert face_title(builtin_face(2000, identity="age=60,sex=1")) == "sex=1,age=60"
