@@ -3,8 +3,8 @@
 :func:`assemble` returns a :class:`FaceGeometry`: one vertex array holding every part (the
 skin first, then the decals riding on it: brows with their tufts' volume, lashes, lips, the
 mouth's lining, the scalp hair; then eyeballs with their corneas, the eyes' sockets, ears,
-teeth, gums, tongue and the mouth interior), the triangles of each part, and what the muscles and the rig need (slit
-sides, the lid rigs, the mouth frame).
+teeth, gums, tongue and the mouth interior), the triangles of each part, and what the muscles
+and the rig need (slit sides, the lid rigs, the mouth frame).
 """
 
 from __future__ import annotations

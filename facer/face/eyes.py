@@ -307,9 +307,9 @@ def socket_mesh(eye: Eye, skins, triangles: np.ndarray, rings: int = 16, segment
     outside :data:`SOCKET_WINDOW` (so it never passes in front of the visible eyeball), at
     0.06 cm under the skin (where the direction's ray first meets the skin ``triangles``
     (m, 3), in the nearest of ``skins``: (n, 3) points of the skin in every lid state the
-    face's targets reach), at most 1.6 eyeball radii from the centre and at least half the
-    lid margins' gap over the eyeball (so the closed lids, whose margins rest at the full gap,
-    cover it).
+    face's targets reach), at most 0.3 cm outside the lid sphere (``LID_RADIUS``: a view
+    past the eyeball's edge runs within it) and at least half the lid margins' gap over the
+    eyeball (so the closed lids, whose margins rest at the full gap, cover it).
 
     Returns points (k, 3), normals (k, 3) (toward the centre), triangles (m, 3).
     """

@@ -112,8 +112,9 @@ NARROW = 1.5      # cm (x 1.6 for the longest hair): a band of hair narrower tha
 
 class HairStyle(tuple):
     """``(length, recession)``: length 0 shaved, 0.25 close crop, 0.5 short (the built-in
-    face's), 1 a bob (over the ears to the jaw line, to the nape); recession 0 a full hairline .. 0.4
-    receded temples .. 0.7 a bald crown .. 1 bald on top (a fringe round the sides and back).
+    face's), 1 a bob (over the ears to the jaw line, to the nape); recession 0 a full
+    hairline .. 0.4 receded temples .. 0.7 a bald crown .. 1 bald on top (a fringe round the
+    sides and back).
     """
 
     def __new__(cls, length: float = 0.5, recession: float = 0.0):

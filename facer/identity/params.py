@@ -107,7 +107,8 @@ PARAMS: tuple[Param, ...] = (
     Param("hair_red", 0.0, 1.0, 0.0, "appearance", "hair and brow pheomelanin: 0 none .. 1 red"),
     Param("hair_length", 0.0, 1.0, 0.5, "hair",
           "scalp hair style: 0 shaved (stubble), 0.25 close crop, 0.5 short (the built-in "
-          "face's), 1 a bob (a fuller crown; over the ears, standing off them, to the jaw line at the sides; down to the nape)"),
+          "face's), 1 a bob (a fuller crown; over the ears, standing off them, to the jaw "
+          "line at the sides; down to the nape)"),
     Param("hair_recession", 0.0, 1.0, 0.0, "hair",
           "0 a full hairline, 0.4 receded temples, 0.7 a bald crown, 1 bald on top (a fringe "
           "round the sides and the back)"),

@@ -159,9 +159,9 @@ def test_every_style_masks_as_hair(base):
 @pytest.mark.render
 def test_the_longest_hair_falls_over_the_ears_and_frames_the_face(base):
     """hair_length 1 is a bob: from either side, from behind and from 60 and 130 degrees no ear
-    shows (the hair stands off the head over them), and from the front the hair comes down beside the
-    cheeks (hair below the eyes' level, where the short style has none); at 0.5 the ears
-    show."""
+    shows (the hair stands off the head over them), and from the front the hair comes down
+    beside the cheeks (hair below the eyes' level, where the short style has none); at 0.5
+    the ears show."""
     from facer.render import Scene
     from facer.render.masks import PART_IDS, PartMasks
 
