@@ -37,6 +37,34 @@ def identity_face(identity, resolution: int | None = None):
         from facer.identity.morph import identity_morph
 
         first, _, second = identity.partition(">")
-        return identity_morph(build(parse_spec(first), resolution),
-                              build(parse_spec(second), resolution))
+        ia, ib = parse_spec(first), parse_spec(second)
+        a, b = build(ia, resolution), build(ib, resolution)
+        from facer.face import builtin_face
+
+        return identity_morph(a, b, path=_hair_path(builtin_face(resolution), a, b, ia, ib))
     return build(parse_spec(identity), resolution)
+
+
+#: Weights at which a morph between two hair styles passes through the style between them.
+HAIR_PATH = (0.25, 0.5, 0.75)
+
+
+def _hair_path(base, a, b, ia, ib):
+    """In-between rest shapes of the morph from face ``a`` (identity ``ia`` of the built face
+    ``base``) to ``b``: the blended shape with the blended hair style laid over it (see
+    :func:`facer.identity.hairstyle.hair_between`); empty when the styles are one."""
+    import numpy as np
+
+    from facer.identity.hairstyle import hair_between
+
+    pa, pb = a.morphs.base_points, b.morphs.base_points
+    na, nb = a.morphs.base_normals, b.morphs.base_normals
+    path = []
+    for w in HAIR_PATH:
+        n = na + w * (nb - na)
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        got = hair_between(base, ia, ib, w, pa + w * (pb - pa), n)
+        if got is None:
+            return []
+        path.append((w, *got))
+    return path

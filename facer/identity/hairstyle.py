@@ -26,7 +26,7 @@ import numpy as np
 from facer.errors import FacerError
 from facer.identity.params import Identity
 
-__all__ = ["HairRows", "hair_style", "style_of"]
+__all__ = ["HairRows", "hair_style", "hair_between", "style_of"]
 
 
 def style_of(identity: Identity):
@@ -100,3 +100,42 @@ def hair_style(face, identity: Identity) -> HairRows | None:
     ns = g.n_skin
     p, n = place(decal, g.points[:ns], g.normals[:ns])
     return HairRows(np.asarray(index), p, n, g, decal)
+
+
+def hair_between(face, a: Identity, b: Identity, weight: float, points: np.ndarray,
+                 normals: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The hair on the way from identity ``a``'s style to ``b``'s, at ``weight`` (0..1).
+
+    ``points``, ``normals`` (n, 3): the face's rest shape at that weight (the two identities'
+    rest shapes blended). Their hair is replaced by the style halfway between (length and
+    recession blended) laid over that shape's skin, so the hair stays on the scalp all the way
+    (blending two styles' hair vertices along straight lines cuts into the head where one
+    style's rows lie far from the other's: a bob's rows reach the jaw, a crop's stop above
+    the ears). Returns new (points, normals), or None when the two styles are one (a straight
+    blend is exact) or ``face`` was not built by facer.
+    """
+    from facer.face import hair as hair_mod
+    from facer.face.build import geometry_of
+    from facer.face.decals import place
+
+    sa, sb = style_of(a), style_of(b)
+    if sa == sb:
+        return None
+    try:
+        g = geometry_of(face)
+    except ValueError:
+        return None
+    found = [(d, i) for d, i in g.decals if d.part == "hair"]
+    if not found:
+        return None
+    _, index = found[0]
+    w = float(weight)
+    style = hair_mod.HairStyle(sa.length + w * (sb.length - sa.length),
+                               sa.recession + w * (sb.recession - sa.recession))
+    decal = hair_mod.hair_decal(g.skin, style=style)
+    ns = g.n_skin
+    p = np.array(points, dtype=np.float64)
+    n = np.array(normals, dtype=np.float64)
+    hp, hn = place(decal, p[:ns], n[:ns])
+    p[index], n[index] = hp, hn
+    return p, n

@@ -15,6 +15,11 @@ frame (``Frame.dof_values``) and blends every part's colour and opacity from A's
 skin part's per-vertex colours between A's and B's blush tables, so the flush is each
 identity's), in sRGB.
 
+Two hair styles do not blend along straight lines (a bob's rows reach the jaw, a crop's
+stop above the ears: the straight path cuts into the head); :func:`facer.identity.identity_face`
+gives the morph in-betweens at :data:`facer.identity.HAIR_PATH` where the blended shape wears
+the style between the two (``path``).
+
 What stays the first identity's: the joints (pivots of jaw, eyes, neck), skin weights, the
 in-between shapes of the lids and the antagonist correctives (their differences between two
 identities are millimetres), and per-vertex colours read from a file.
@@ -27,7 +32,7 @@ from __future__ import annotations
 from facer.character import Character, Mesh
 from facer.dof import DOF, DOFSet
 from facer.errors import FacerError
-from facer.morph import Combination, MorphSet, MorphTarget
+from facer.morph import Combination, InBetween, MorphSet, MorphTarget
 
 __all__ = ["identity_morph", "MORPH_DOF"]
 
@@ -35,8 +40,14 @@ MORPH_DOF = "identity_morph"
 _TOL = 1e-6
 
 
-def identity_morph(a: Character, b: Character, name: str = MORPH_DOF) -> Character:
-    """``a`` with a DOF ``name`` (0..1) that morphs it into ``b`` (same topology and targets)."""
+def identity_morph(a: Character, b: Character, name: str = MORPH_DOF,
+                   path=()) -> Character:
+    """``a`` with a DOF ``name`` (0..1) that morphs it into ``b`` (same topology and targets).
+
+    path : optional ``(weight, points (n, 3), normals (n, 3))`` rest shapes the morph passes
+        through at those weights in (0, 1) (in-betweens of the morph target; the age lines
+        blend straight), where a straight blend between the two would be wrong.
+    """
     ma, mb = a.morphs, b.morphs
     if ma.n_vertices != mb.n_vertices or ma.names != mb.names:
         raise FacerError(f"identity morph: expected two faces with the same vertices and "
@@ -45,6 +56,12 @@ def identity_morph(a: Character, b: Character, name: str = MORPH_DOF) -> Charact
                 for i, c in enumerate(ma.channel_names)}
     morph = MorphTarget.from_dense(name, ma.base_points, mb.base_points, ma.base_normals,
                                    mb.base_normals, channels, tol=_TOL)
+    inbetweens = list(ma.inbetweens)
+    for weight, points, normals in path:
+        shape = MorphTarget.from_dense(f"{name}@{weight:g}", ma.base_points, points,
+                                       ma.base_normals, normals,
+                                       {c: weight * v for c, v in channels.items()}, tol=_TOL)
+        inbetweens.append(InBetween(name, float(weight), shape))
     combos = list(ma.combinations)
     for ta, tb in zip(ma.targets, mb.targets):
         dn = None
@@ -54,7 +71,7 @@ def identity_morph(a: Character, b: Character, name: str = MORPH_DOF) -> Charact
         combos.append(Combination(shape.name, (ta.name, name), shape))
     base_channels = {c: ma.base_channels[:, i] for i, c in enumerate(ma.channel_names)}
     morphs = MorphSet(ma.base_points, ma.base_normals, list(ma.targets) + [morph],
-                      base_channels, ma.inbetweens, combos)
+                      base_channels, inbetweens, combos)
     from facer.rig import Rig
 
     rig = a.rig

@@ -242,3 +242,34 @@ def test_a_bald_fringe_tapers_down_toward_the_temple(base):
 
     assert top(55, 80) < top(85, 100) - 0.5
     assert top(85, 100) < 7.5
+
+
+@pytest.mark.render
+def test_a_morph_from_a_crop_to_a_bob_keeps_the_hair_on_the_head(base):
+    """Blending a crop's hair vertices into a bob's along straight lines cuts into the head
+    (the bob's rows reach the jaw): from the side, skin showed through the hair mid-morph (704,
+    581 and 118 pixels of 128x128 at 0.3, 0.5, 0.7). The morph passes through the style
+    between the two instead: no skin inside the hair's outline."""
+    from scipy import ndimage
+
+    from facer.identity import HAIR_PATH, _hair_path
+    from facer.identity.morph import MORPH_DOF, identity_morph
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS
+
+    ia, ib = parse_spec("hair_length=0.2"), parse_spec("sex=0.8,hair_length=1")
+    a, b = apply_identity(base, ia), apply_identity(base, ib)
+    path = _hair_path(base, a, b, ia, ib)
+    assert [w for w, _, _ in path] == list(HAIR_PATH)
+    face = identity_morph(a, b, path=path)
+    for m in (0.3, 0.5, 0.7):
+        v = face.dofs.defaults.copy()
+        v[face.dofs.index(MORPH_DOF)] = m
+        with Scene(face, camera="90,0", size=(128, 128), aa="none", ids=True) as scene:
+            scene.render(face.evaluate(v[None]), 0)
+            ids = np.asarray(scene.part_ids()).reshape(128, 128)
+        hair = ids == PART_IDS["hair"]
+        inside = ndimage.binary_fill_holes(hair) & (ids == PART_IDS["skin"])
+        assert np.count_nonzero(inside) == 0, m      # (an ear may show inside: not skin)
+    # the ends are the two faces; one style on both sides needs no path
+    assert _hair_path(base, a, apply_identity(base, ia), ia, ia) == []
