@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from facer.face import geometry as geo
 from facer.face.sculpt import EYE_CENTRES, EYE_RADIUS, LID_RADIUS
 
 __all__ = ["Eye", "EYES", "LidState", "OPEN", "fissure_margins", "lid_positions",
@@ -319,10 +320,11 @@ def socket_mesh(eye: Eye, skins, triangles: np.ndarray, rings: int = 16, segment
     h = np.where(c > 0.0, out, inner)
     w = np.where(v > 0.0, up, down)
     g0 = 1.0 / np.sqrt((c / h) ** 2 + (v / w) ** 2)
-    u = np.linspace(0.0, 1.0, rings + 1)[:-1]
+    # a cap from the back pole (vertex 0) out to the window's rim, row by row
+    u = np.linspace(0.0, 1.0, rings + 1)[:-1][::-1]
     g = g0[None, :] + (np.pi - g0[None, :]) * u[:, None]          # (rings, segments)
     dirs = np.stack([eye.sign * np.sin(g) * c, np.sin(g) * v, np.cos(g)], -1).reshape(-1, 3)
-    dirs = np.concatenate([dirs, [[0.0, 0.0, -1.0]]])
+    dirs = np.concatenate([[[0.0, 0.0, -1.0]], dirs])
     # the skin's distance from the centre along each direction, in its nearest lid state
     tri = np.asarray(triangles)
     reach = np.full(len(dirs), np.inf)
@@ -333,16 +335,5 @@ def socket_mesh(eye: Eye, skins, triangles: np.ndarray, rings: int = 16, segment
         reach = np.minimum(reach, _ray_reach(eye.centre, dirs, points, near))
     radius = np.clip(reach - 0.06, EYE_RADIUS + 0.5 * MARGIN_GAP, LID_RADIUS + 0.3)
     points = eye.centre + radius[:, None] * dirs
-    idx = np.arange(rings * segments).reshape(rings, segments)
-    j = np.arange(segments)
-    jn = (j + 1) % segments
-    tris = []
-    for i in range(rings - 1):
-        a, b, cc, dd = idx[i, j], idx[i + 1, j], idx[i + 1, jn], idx[i, jn]
-        tris += [np.stack([a, cc, b], 1), np.stack([a, dd, cc], 1)]
-    pole = rings * segments
-    tris.append(np.stack([idx[-1, j], idx[-1, jn], np.full(segments, pole)], 1))
-    tri = np.concatenate(tris)
-    if eye.sign < 0:                       # mirrored: keep the winding inward
-        tri = tri[:, [0, 2, 1]]
-    return points, -dirs, tri
+    # wound toward the centre (the right eye's azimuths run the other way round)
+    return points, -dirs, geo.cap_triangles(rings, segments, flip=eye.sign < 0)

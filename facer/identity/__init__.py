@@ -34,13 +34,12 @@ def identity_face(identity, resolution: int | None = None):
     from facer.identity.cache import identity_face as build
 
     if isinstance(identity, str) and ">" in identity:
+        from facer.face import builtin_face
         from facer.identity.morph import identity_morph
 
         first, _, second = identity.partition(">")
         ia, ib = parse_spec(first), parse_spec(second)
         a, b = build(ia, resolution), build(ib, resolution)
-        from facer.face import builtin_face
-
         return identity_morph(a, b, path=_hair_path(builtin_face(resolution), a, b, ia, ib))
     return build(parse_spec(identity), resolution)
 

@@ -82,18 +82,14 @@ def hair_style(face, identity: Identity) -> HairRows | None:
     style = style_of(identity)
     if style == hair_mod.DEFAULT_STYLE:
         return None
-    from facer.face.build import geometry_of
-
-    try:
-        g = geometry_of(face)
-    except ValueError:
+    built = _built_hair(face)
+    if built is None:
         raise FacerError(f"identity {identity.name!r}: a hair style (hair_length, "
                          f"hair_recession) needs the built-in face's scalp, got a face "
-                         f"{face.name!r} that was not built by facer") from None
-    found = [(d, i) for d, i in g.decals if d.part == "hair"]
-    if not found:
+                         f"{face.name!r} that was not built by facer")
+    g, decal0, index = built
+    if decal0 is None:
         return None
-    decal0, index = found[0]
     decal = hair_mod.hair_decal(g.skin, style=style)
     if decal.n != decal0.n or not np.array_equal(decal.triangles, decal0.triangles):
         raise FacerError("hair style: expected the built face's hair topology")
@@ -107,28 +103,21 @@ def hair_between(face, a: Identity, b: Identity, weight: float, points: np.ndarr
     """The hair on the way from identity ``a``'s style to ``b``'s, at ``weight`` (0..1).
 
     ``points``, ``normals`` (n, 3): the face's rest shape at that weight (the two identities'
-    rest shapes blended). Their hair is replaced by the style halfway between (length and
-    recession blended) laid over that shape's skin, so the hair stays on the scalp all the way
+    rest shapes blended). Their hair is replaced by the style at that weight between the two
+    (length and recession blended) laid over that shape's skin, so the hair stays on the scalp all the way
     (blending two styles' hair vertices along straight lines cuts into the head where one
     style's rows lie far from the other's: a bob's rows reach the jaw, a crop's stop above
     the ears). Returns new (points, normals), or None when the two styles are one (a straight
     blend is exact) or ``face`` was not built by facer.
     """
     from facer.face import hair as hair_mod
-    from facer.face.build import geometry_of
     from facer.face.decals import place
 
     sa, sb = style_of(a), style_of(b)
-    if sa == sb:
+    built = _built_hair(face)
+    if sa == sb or built is None or built[1] is None:
         return None
-    try:
-        g = geometry_of(face)
-    except ValueError:
-        return None
-    found = [(d, i) for d, i in g.decals if d.part == "hair"]
-    if not found:
-        return None
-    _, index = found[0]
+    g, _, index = built
     w = float(weight)
     style = hair_mod.HairStyle(sa.length + w * (sb.length - sa.length),
                                sa.recession + w * (sb.recession - sa.recession))
@@ -139,3 +128,16 @@ def hair_between(face, a: Identity, b: Identity, weight: float, points: np.ndarr
     hp, hn = place(decal, p[:ns], n[:ns])
     p[index], n[index] = hp, hn
     return p, n
+
+
+def _built_hair(face):
+    """(geometry, hair decal, its vertex indices) of a face built by facer (decal and indices
+    None when it has no scalp hair), or None for any other face."""
+    from facer.face.build import geometry_of
+
+    try:
+        g = geometry_of(face)
+    except ValueError:
+        return None
+    found = [(d, i) for d, i in g.decals if d.part == "hair"]
+    return (g, *found[0]) if found else (g, None, None)

@@ -131,7 +131,7 @@ def test_jaw_weights_are_smooth_away_from_the_lips(face):
 
 
 @pytest.mark.parametrize("part", ["skin", "brows", "sclera", "iris", "pupil", "teeth", "gums",
-                                  "tongue"])
+                                  "tongue", "socket"])
 def test_triangles_are_wound_like_their_normals(face, part):
     """Renderers may cull back faces: a part's winding must agree with its normals."""
     p, n = face.mesh.points, face.mesh.normals

@@ -397,5 +397,5 @@ def test_the_eye_sockets_follow_every_identity(base):
         hole = ndimage.binary_fill_holes(ids != 0) & (ids == 0)
         through = np.isin(ids[near], [PART_IDS[k] for k in ("ears", "hair", "mouth")])
         assert np.count_nonzero(through) + np.count_nonzero(hole[near]) <= 5, camera
-        if aus:
-            assert np.count_nonzero(ids == PART_IDS["socket"]) == 0
+        shown = np.count_nonzero(ids == PART_IDS["socket"])
+        assert shown == 0 if aus else shown > 10, (camera, shown)   # at the open eyes' corners

@@ -269,6 +269,7 @@ def test_a_morph_from_a_crop_to_a_bob_keeps_the_hair_on_the_head(base):
             scene.render(face.evaluate(v[None]), 0)
             ids = np.asarray(scene.part_ids()).reshape(128, 128)
         hair = ids == PART_IDS["hair"]
+        assert np.count_nonzero(hair) > 1500, m      # the hair is there (3745..5256 px)
         inside = ndimage.binary_fill_holes(hair) & (ids == PART_IDS["skin"])
         assert np.count_nonzero(inside) == 0, m      # (an ear may show inside: not skin)
     # the ends are the two faces; one style on both sides needs no path
