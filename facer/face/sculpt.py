@@ -261,22 +261,26 @@ def head_field(p: np.ndarray) -> np.ndarray:
     # the soft tissue over the cheekbone (malar fat) and the buccal fat pad under it
     malar = ellipsoid(q, (2.95, -2.4, 7.1), (1.95, 1.6, 1.35))
     d = smin(d, malar, 1.8)
-    buccal = ellipsoid(q, (3.95, -4.8, 5.35), (2.2, 2.25, 2.3))
+    buccal = ellipsoid(q, (3.75, -4.8, 5.35), (2.0, 2.15, 2.25))
     d = smin(d, buccal, 2.4)
     # temples: the temporalis and its fat fill the hollow behind the orbit
     temple = ellipsoid(q, (5.15, 2.3, 3.4), (1.3, 2.1, 2.4))
     d = smin(d, temple, 2.0)
     # the zygomatic arch, from the cheekbone back to the front of the ear: the face's widest
     # point (bizygomatic width ~13.2 cm, Farkas) sits on it, in front of the temple
-    arch = capsule(q, (5.3, -0.6, 3.8), (5.95, -0.55, 0.0), 0.46, 0.46)
+    arch = capsule(q, (5.3, -0.6, 3.8), (5.95, -0.55, 0.0), 0.52, 0.52)
     d = smin(d, arch, 1.2)
-    # mandible: body from the jaw angle to the chin, ramus up to the ear
-    body = capsule(q, (4.6, -7.2, -0.4), (1.9, -9.4, 5.3), 1.0, 1.05)
-    ramus = capsule(q, (5.0, -1.6, -1.4), (4.7, -7.1, -0.6), 1.2, 1.05)
+    # mandible: body from the jaw angle to the chin, ramus up to the ear. Blended narrower
+    # than the cheeks, and the neck too: the skin turns in under the jaw's lower border, so
+    # the jaw line shows from the side and the front (blended 3.4 and 3.8 wide with a fuller
+    # buccal pad, the lower face bulged beside the mouth like jowls and ran into the neck as
+    # one round mass)
+    body = capsule(q, (4.6, -7.2, -0.4), (1.9, -9.4, 5.3), 0.9, 1.0)
+    ramus = capsule(q, (5.0, -1.6, -1.4), (4.7, -7.1, -0.6), 1.2, 0.9)
     jaw = smin(body, ramus, 1.5)
-    d = smin(d, jaw, 3.4)
+    d = smin(d, jaw, 2.6)
     # the soft lower face over the jaw beside the mouth (no hollow above the jaw line)
-    lower_cheek = ellipsoid(q, (3.9, -7.1, 4.5), (1.7, 1.5, 2.1))
+    lower_cheek = ellipsoid(q, (3.8, -7.1, 4.55), (1.65, 1.5, 2.05))
     d = smin(d, lower_cheek, 2.4)
     chin = ellipsoid(p, (0.0, -9.45, 7.1), (2.0, 1.6, 1.8))
     d = smin(d, chin, 2.2)
@@ -338,7 +342,7 @@ def _neck(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
     """
     y = p[:, 1]
     neck = capsule(p, (0.0, -3.0, -1.9), (0.0, -21.0, -0.4), 5.0, 5.4)
-    d = smin(d, neck, 3.8)
+    d = smin(d, neck, 2.4)      # (narrow enough for the jaw line to show: head_field)
     scm = capsule(q, (4.9, -6.6, -2.6), (1.35, -17.6, 3.3), 1.0, 0.75)
     d = smin(d, scm, 1.6)
     clavicle = capsule(q, (1.7, -18.9, 4.05), (7.0, -19.6, 2.2), 0.5, 0.55)

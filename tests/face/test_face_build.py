@@ -195,6 +195,22 @@ def test_the_cheeks_and_temples_are_full():
         assert _hollow(zs, _depth(o, (1.0, 0.0, 0.0))) < 0.15, f"temple hollow at y={y}"
 
 
+def test_the_jaw_line_shows():
+    """Under the mandible's lower border the skin turns in to the neck, so the jaw line shows
+    from the side and the lower face does not run into the neck as one round mass: beside the
+    chin (x = 3.5 cm) the front of the skin recedes by more than 3 cm from 2 cm above the
+    menton's height to 0.5 cm above it (2.5 cm when the jaw and neck were blended wider), and
+    under the chin (x = 0) by more than 2 cm over the half centimetre below the menton (1.3)."""
+    def front(x, y0, y1):
+        o = np.array([[x, y0, -2.0], [x, y1, -2.0]])
+        return _depth(o, (0.0, 0.0, 1.0)) - 2.0
+
+    z = front(3.5, -8.0, -9.5)
+    assert z[0] - z[1] > 3.0, f"beside the chin the skin recedes {z[0] - z[1]:.2f} cm"
+    z = front(0.0, -9.5, -10.0)
+    assert z[0] - z[1] > 2.0, f"under the chin the skin recedes {z[0] - z[1]:.2f} cm"
+
+
 @pytest.mark.parametrize("key", ["AU53", "AU54", "AU57", "AU58"])
 def test_nodding_never_folds_the_skin_under_the_chin(face, rest, au_frame, key):
     """The head / neck weights blend along the underside of the jaw: under the chin no skin
