@@ -13,10 +13,16 @@ passed twice through the epidermis with ``M = 0.04 + 1.5 melanin^1.3`` (plus a b
 integrated under D65 with the CIE 1931 2° observer (colour-science's tabulated illuminant
 and colour matching functions at 5 nm) and converted to CIELAB and sRGB. The flush of a blush
 is the same skin with ``H + 1.2`` (more blood under the same melanin: a deep red on dark skin,
-pink on fair skin), and the lips are the skin with ``0.9 M`` and ``H + 0.9``.
+pink on fair skin), and the lips are the skin with ``0.9 M`` and ``H + 0.9 + 0.6 sex - 0.35 old``
+(``old`` = (age - 30) / 55 in 0..1): the lips stand out from the skin more on feminine and young
+faces, less on masculine and old ones — the facial contrast that is a cue to sex (Russell 2009,
+"A sex difference in facial contrast and its exaggeration by cosmetics", *Perception* 38;
+Stephen & McKeegan 2010, "Lip colour affects perceived sex typicality and attractiveness of
+human faces", *Perception* 39) and falls with age (Porcheron, Mauger & Russell 2013, "Aspects
+of facial contrast decrease with age and are cues for age perception", *PLoS ONE* 8(3)).
 
-The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (11)
-and kept in the cache folder (:mod:`facer.cachedir`); an identity's colours are a bilinear
+The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (23, from
+-0.6 to 1.6 in steps of 0.1: the lips' extra blood reaches beyond the skin's 0..1) and kept in the cache folder (:mod:`facer.cachedir`); an identity's colours are a bilinear
 look-up and numpy CIELAB -> sRGB, so only the first identity on a machine imports colour-science.
 
 Every colour is calibrated in CIELAB so that the default identity gives the renderer's default
@@ -57,7 +63,7 @@ _HAIR = ((0.0, (0.86, 0.80, 0.66)), (0.35, (0.66, 0.52, 0.33)), (0.6, (0.40, 0.2
 _COPPER = (0.55, 0.22, 0.10)
 _GREY = (0.80, 0.77, 0.72)
 _APPEARANCE = ("melanin", "haemoglobin", "iris", "hair_melanin", "hair_red", "age",
-               "hair_length")
+               "hair_length", "sex")
 _DEFAULT = {p.name: p.default for p in PARAMS}
 
 
@@ -77,7 +83,7 @@ def _skin_reflectance(wl: np.ndarray, melanin: float, haemoglobin: float, extra_
 
 
 _GRID_M = np.linspace(0.0, 1.0, 41)                 # melanin
-_GRID_H = np.linspace(0.0, 1.0, 11)                 # haemoglobin
+_GRID_H = np.round(np.linspace(-0.6, 1.6, 23), 12)  # haemoglobin (the skin's 0..1 and beyond)
 _SPECTRAL = (("skin", 0.0, 1.0), ("flush", 1.2, 1.0), ("lips", 0.9, 0.9))
 _ANCHORS = [c for _, c in _IRIS] + [c for _, c in _HAIR] + [
     _COPPER, _GREY, DEFAULTS["skin"], DEFAULTS["blush"], DEFAULTS["lips"], DEFAULTS["iris"],
@@ -122,7 +128,7 @@ def _tables() -> tuple[np.ndarray, np.ndarray]:
 
 def _bilinear(grid: np.ndarray, m: float, h: float) -> np.ndarray:
     x = np.clip(m, 0, 1) * (len(_GRID_M) - 1)
-    y = np.clip(h, 0, 1) * (len(_GRID_H) - 1)
+    y = (np.clip(h, _GRID_H[0], _GRID_H[-1]) - _GRID_H[0]) / (_GRID_H[1] - _GRID_H[0])
     i, j = min(int(x), len(_GRID_M) - 2), min(int(y), len(_GRID_H) - 2)
     fx, fy = x - i, y - j
     return ((1 - fx) * (1 - fy) * grid[i, j] + fx * (1 - fy) * grid[i + 1, j]
@@ -143,10 +149,23 @@ def lab_to_srgb(lab: np.ndarray) -> np.ndarray:
     return np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * rgb ** (1 / 2.4) - 0.055)
 
 
+#: The lips' extra blood (in H) per unit of sex and of ``old`` (see the module doc).
+LIP_CONTRAST_SEX, LIP_CONTRAST_AGE = 0.6, 0.35
+
+
+def lip_blood(v: dict) -> float:
+    """The lips' blood beyond the skin's, as a shift of the haemoglobin parameter (H = 0.15 +
+    0.7 h): positive on feminine and young faces, negative on masculine and old ones, 0 for the
+    default identity. ``v`` holds "sex" and "age"."""
+    old = float(np.clip((v["age"] - 30.0) / 55.0, 0.0, 1.0))
+    return (LIP_CONTRAST_SEX * v["sex"] - LIP_CONTRAST_AGE * old) / 0.7
+
+
 def _raw_labs(v: dict) -> dict[str, np.ndarray]:
     """CIELAB of every coloured part for appearance values ``v`` (before calibration)."""
     grids, anchors = _tables()
-    out = {name: _bilinear(grids[s], v["melanin"], v["haemoglobin"])
+    h = float(np.clip(v["haemoglobin"], 0.0, 1.0))
+    out = {name: _bilinear(grids[s], v["melanin"], h + (lip_blood(v) if name == "lips" else 0.0))
            for s, (name, _, _) in enumerate(_SPECTRAL)}
     ni, nh = len(_IRIS), len(_HAIR)
 

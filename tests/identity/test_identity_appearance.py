@@ -60,3 +60,22 @@ def test_brows_thin_with_age():
     brows, skin = (np.asarray(colours_for(parse_spec("age=85"))[k]) for k in ("brows", "skin"))
     assert np.allclose(old["brows"]["color"], 0.6 * brows + 0.4 * skin)
     assert np.allclose(young["brows"]["color"], colours_for(parse_spec("age=25"))["brows"])
+
+
+@pytest.mark.parametrize("melanin", [0.1, 0.5, 0.9])
+def test_the_lips_stand_out_more_on_feminine_and_young_faces(melanin):
+    """Facial contrast, a cue to sex and age: the lips are darker and redder than the skin by
+    more on a feminine face than on a masculine one, and by less at 85 than at 30 (on fair,
+    middle and dark skin); the default identity's lips are the renderer's default (above)."""
+    def contrast(spec):
+        lab = colours_lab(parse_spec(f"melanin={melanin},{spec}"))
+        d = lab["lips"] - lab["skin"]
+        return -d[0], d[1]                     # how much darker, how much redder
+
+    woman, neither, man = (contrast(f"sex={s}") for s in (1, 0, -1))
+    for k in (0, 1):
+        assert woman[k] > neither[k] + 1.0 and neither[k] > man[k] + 1.0, (woman, neither, man)
+    for sex in (-1, 1):
+        young, old = contrast(f"sex={sex},age=30"), contrast(f"sex={sex},age=85")
+        assert young[0] > old[0] + 0.5 and young[1] > old[1] + 0.5, (sex, young, old)
+    assert man[0] > 0 and man[1] > 3.0          # still lips, never the skin's colour
