@@ -137,7 +137,7 @@ def lip_outline(frame, upper: bool, cols: int = 44, rows: int = 7):
     a = np.abs(x) / xc
     if upper:
         # a cupid's bow: two peaks beside the philtrum's groove, thinning to the corners
-        h = (0.5 * (1.0 - a * a) ** 0.5 + 0.14 * np.exp(-((np.abs(x) - 0.48) / 0.32) ** 2)
+        h = (0.72 * (1.0 - a * a) ** 0.5 + 0.14 * np.exp(-((np.abs(x) - 0.48) / 0.32) ** 2)
              - 0.06 * np.exp(-(x / 0.18) ** 2))
     else:
         h = 0.74 * (1.0 - a * a) ** 0.55

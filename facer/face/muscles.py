@@ -477,7 +477,7 @@ MUSCLES: tuple[Muscle, ...] = (
            Compound((
                # the corners up, out and back along the muscle's line (the lips stretch back
                # over the teeth)
-               LinearMuscle((5.6, -1.2, 4.2), (2.35, -6.7, 7.9), 2.1, zone=17.0, fall=1.5,
+               LinearMuscle((5.6, -1.2, 4.2), (2.35, -6.7, 7.9), 2.2, zone=17.0, fall=1.5,
                             tangential=0.15, bulge=0.12),
                # the cheek and the infraorbital triangle pushed up (the malar fat bunches
                # under the eye; the nasolabial fold deepens in front of it)

@@ -232,13 +232,13 @@ def _front_features(p: np.ndarray, q: np.ndarray, d: np.ndarray) -> np.ndarray:
     d = smax(d, -crease, 0.6)
 
     # lips: upper (with a cupid's bow) and lower, the philtrum groove between nose and lip
-    upper = capsule(q, (0.0, -5.95, 9.1), (2.25, -6.45, 7.85), 0.56, 0.2)
-    bow = ellipsoid(q, (0.42, -5.9, 9.2), (0.7, 0.5, 0.55))
+    upper = capsule(q, (0.0, -5.72, 9.05), (2.25, -6.45, 7.85), 0.58, 0.2)
+    bow = ellipsoid(q, (0.42, -5.68, 9.15), (0.7, 0.55, 0.55))
     upper = smin(upper, bow, 0.35)
     lower = capsule(q, (0.0, -7.02, 8.98), (2.05, -6.6, 7.85), 0.66, 0.2)
     lips = smin(upper, lower, 0.2)
     d = smin(d, lips, 0.5)
-    philtrum = capsule(q, (0.0, -4.65, 9.63), (0.0, -5.35, 9.87), 0.3, 0.34)
+    philtrum = capsule(q, (0.0, -4.55, 9.63), (0.0, -5.12, 9.87), 0.3, 0.34)
     d = smax(d, -philtrum, 0.45)
     fold = capsule(q, (0.0, -8.25, 9.15), (1.7, -7.95, 8.1), 0.2, 0.2)
     d = smax(d, -fold, 0.9)

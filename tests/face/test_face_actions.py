@@ -236,8 +236,10 @@ WRINKLE_REGIONS = {
 BLUSH_REGIONS = {"AU6": [CHEEKS], "AU46": [CHEEKS], "AU12": [CHEEKS]}
 
 
-def _inside(points, regions, margin=0.3):
-    """Points inside any box, grown by ``margin`` (decal vertices blend one skin triangle)."""
+def _inside(points, regions, margin=0.5):
+    """Points inside any box, grown by ``margin`` (decal vertices take the values of the skin
+    triangle under them: edges up to 0.32 cm beside the upper lip, stretched 1.3 times in the
+    design space the boxes are in)."""
     from facer.face.sculpt import to_design
 
     design = to_design(points)
