@@ -140,7 +140,7 @@ def lip_outline(frame, upper: bool, cols: int = 44, rows: int = 7):
         h = (0.72 * (1.0 - a * a) ** 0.5 + 0.14 * np.exp(-((np.abs(x) - 0.48) / 0.32) ** 2)
              - 0.06 * np.exp(-(x / 0.18) ** 2))
     else:
-        h = 0.74 * (1.0 - a * a) ** 0.55
+        h = 0.9 * (1.0 - a * a) ** 0.55
     h = np.maximum(h, 0.015)
     v = np.linspace(0.03, 1.0, rows)
     y0 = frame.y_slit(x)

@@ -306,3 +306,19 @@ def test_a_jaw_drop_keeps_the_lower_lip_over_the_lower_incisors(face, rest, au_f
     incisors = teeth[np.abs(p[teeth, 0]) < 0.5]
     assert p[lm["stomion_lower"], 1] - p[incisors, 1].max() > 0.15
     assert p[lm["stomion_upper"], 1] - p[lm["stomion_lower"], 1] > 0.8
+
+
+def test_both_lips_show_their_red(fine_face):
+    """From the front the red of each lip is a band of about a lip's height, not a line: the
+    upper vermilion (labrale superius to stomion) 0.6 .. 0.9 cm and the lower a little more
+    (Farkas et al., "Anthropometric proportions in the upper lip-lower lip-chin area of the
+    lower face in young white adults", Am. J. Orthod. 86 (1984): more vermilion on the lower
+    lip than on the upper), under 1.1 cm. Measured at the midline on the lips' red; the upper
+    red was 0.48 cm and faced down, a dark line over the lower lip."""
+    p = fine_face.mesh.points.astype(np.float64)
+    red = p[part_vertices(fine_face, "lips")]
+    mid = red[np.abs(red[:, 0]) < 0.2]
+    sto = p[fine_face.landmarks["stomion_upper"], 1]
+    upper, lower = mid[:, 1].max() - sto, sto - mid[:, 1].min()
+    assert 0.6 < upper < 0.9, f"upper vermilion {upper:.2f} cm"
+    assert upper < lower < 1.1, f"lower vermilion {lower:.2f} cm (upper {upper:.2f})"
