@@ -532,10 +532,10 @@ MUSCLES: tuple[Muscle, ...] = (
            LipAction(inward=0.45, protrude=0.8, close=-0.2, part_lower=0.35, part_upper=0.22),
            sided=False, description="orbicularis oris: funnels the lips (AU22)"),
     Muscle("orbicularis_oris_tight",
-           LipAction(inward=0.35, close=0.4, roll=0.6, bulge=0.12, height=0.75),
+           LipAction(inward=0.35, close=0.8, roll=0.6, bulge=0.12, height=0.95),
            sided=False, description="orbicularis oris: tightens and thins the lips (AU23)"),
     Muscle("orbicularis_oris_press",
-           LipAction(close=0.35, roll=0.45, bulge=0.25, lift_lower=0.12, height=0.75),
+           LipAction(close=0.7, roll=0.45, bulge=0.25, lift_lower=0.12, height=0.95),
            sided=False, description="orbicularis oris: presses the lips together (AU24)"),
     Muscle("lips_part", LipAction(part_lower=0.42, part_upper=0.14), sided=False,
            description="depressor labii relaxed / orbicularis oris: parts the lips (AU25)"),
@@ -543,7 +543,7 @@ MUSCLES: tuple[Muscle, ...] = (
            description="the lips relaxed as the jaw drops (AU26): the lower lip lags the "
                        "lower incisors (on the jaw alone it would bare them) and the corners "
                        "come in, so the mouth opens to an oval, not a slit"),
-    Muscle("orbicularis_oris_suck", LipAction(roll=0.75, close=0.3, height=0.75), sided=False,
+    Muscle("orbicularis_oris_suck", LipAction(roll=0.75, close=0.6, height=0.95), sided=False,
            description="orbicularis oris: sucks the lips in (AU28)"),
     Muscle("buccal_puff", Bump(Blob((3.7, -5.7, 6.6), (1.5, 1.5, 2.5)), 0.95),
            description="the cheek blown out by air in the mouth (AU33, AU34)"),

@@ -322,3 +322,22 @@ def test_both_lips_show_their_red(fine_face):
     upper, lower = mid[:, 1].max() - sto, sto - mid[:, 1].min()
     assert 0.6 < upper < 0.9, f"upper vermilion {upper:.2f} cm"
     assert upper < lower < 1.1, f"lower vermilion {lower:.2f} cm (upper {upper:.2f})"
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("code, most", [("23E", 0.5), ("24E", 0.6), ("28E", 0.6)])
+def test_tightened_pressed_and_sucked_lips_thin_their_red(face, au_frame, code, most):
+    """The lip tightener, presser and suck narrow the red of the lips as seen from the front
+    (the red's pixels of a 256x256 front view, part ids): at E to under half of the rest's
+    (AU23; 43 % here) or under 60 % (AU24, AU28; 54 %). With the taller lips and the old pull
+    toward the slit they kept 70-82 %, and anger's pressed mouth read as a neutral one."""
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS
+
+    def red(frame):
+        with Scene(face, camera="front", size=(256, 256), aa="none", ids=True) as scene:
+            scene.render(frame, 0)
+            return int((np.asarray(scene.part_ids()) == PART_IDS["lips"]).sum())
+
+    rest, pressed = red(face.evaluate(None)), red(au_frame(code))
+    assert pressed < most * rest, f"{code}: {pressed} of the rest's {rest} red pixels"
