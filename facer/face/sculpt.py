@@ -268,7 +268,7 @@ def head_field(p: np.ndarray) -> np.ndarray:
     d = smin(d, temple, 2.0)
     # the zygomatic arch, from the cheekbone back to the front of the ear: the face's widest
     # point (bizygomatic width ~13.2 cm, Farkas) sits on it, in front of the temple
-    arch = capsule(q, (5.3, -0.6, 3.8), (5.95, -0.55, 0.0), 0.52, 0.52)
+    arch = capsule(q, (5.3, -0.6, 3.8), (5.95, -0.55, 0.0), 0.46, 0.46)
     d = smin(d, arch, 1.2)
     # mandible: body from the jaw angle to the chin, ramus up to the ear. Blended narrower
     # than the cheeks, and the neck too: the skin turns in under the jaw's lower border, so
@@ -279,6 +279,11 @@ def head_field(p: np.ndarray) -> np.ndarray:
     ramus = capsule(q, (5.0, -1.6, -1.4), (4.7, -7.1, -0.6), 1.2, 0.9)
     jaw = smin(body, ramus, 1.5)
     d = smin(d, jaw, 2.6)
+    # the masseter over the ramus, from the arch to the jaw's angle: the side of the face a
+    # smooth plane down to the angle (without it the angle stood out under the ear as a
+    # knob behind a hollow, seen from three-quarters)
+    masseter = capsule(q, (5.25, -1.4, 2.3), (4.85, -6.6, 0.7), 0.95, 0.85)
+    d = smin(d, masseter, 1.5)
     # the soft lower face over the jaw beside the mouth (no hollow above the jaw line)
     lower_cheek = ellipsoid(q, (3.8, -7.1, 4.55), (1.65, 1.5, 2.05))
     d = smin(d, lower_cheek, 2.4)

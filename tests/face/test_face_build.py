@@ -211,6 +211,17 @@ def test_the_jaw_line_shows():
     assert z[0] - z[1] > 2.0, f"under the chin the skin recedes {z[0] - z[1]:.2f} cm"
 
 
+def test_the_side_of_the_face_runs_smoothly_to_the_jaw_angle():
+    """Seen from the side, at heights through the lower face, the skin from behind the jaw's
+    angle to the cheek in front stays within 5.5 mm of its convex hull: the masseter fills the
+    side of the face down to the angle (without it the angle stood out under the ear as a knob
+    behind a hollow 6-8 mm deep)."""
+    zs = np.linspace(-1.0, 6.0, 36)
+    for y in (-4.5, -5.5, -6.0, -6.5):
+        o = np.stack([np.zeros_like(zs), np.full_like(zs, y), zs], axis=1)
+        assert _hollow(zs, _depth(o, (1.0, 0.0, 0.0))) < 0.55, f"hollow at y={y}"
+
+
 @pytest.mark.parametrize("key", ["AU53", "AU54", "AU57", "AU58"])
 def test_nodding_never_folds_the_skin_under_the_chin(face, rest, au_frame, key):
     """The head / neck weights blend along the underside of the jaw: under the chin no skin
