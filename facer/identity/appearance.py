@@ -22,8 +22,9 @@ human faces", *Perception* 39) and falls with age (Porcheron, Mauger & Russell 2
 of facial contrast decrease with age and are cues for age perception", *PLoS ONE* 8(3)).
 
 The spectral integrals are tabulated once over a grid of melanin (41) x haemoglobin (23, from
--0.6 to 1.6 in steps of 0.1: the lips' extra blood reaches beyond the skin's 0..1) and kept in the cache folder (:mod:`facer.cachedir`); an identity's colours are a bilinear
-look-up and numpy CIELAB -> sRGB, so only the first identity on a machine imports colour-science.
+-0.6 to 1.6 in steps of 0.1: the lips' extra blood reaches beyond the skin's 0..1) and kept in
+the cache folder (:mod:`facer.cachedir`); an identity's colours are a bilinear look-up and
+numpy CIELAB -> sRGB, so only the first identity on a machine imports colour-science.
 
 Every colour is calibrated in CIELAB so that the default identity gives the renderer's default
 materials exactly (``colour(p) + Lab_default - colour(p_default)``): appearance is continuous
@@ -40,6 +41,7 @@ import hashlib
 import numpy as np
 
 from facer.identity.params import PARAMS, Identity
+from facer.identity.warp import age_share
 
 __all__ = ["materials_for", "colours_for", "thinned", "SKIN_PART_NAMES", "DEFAULTS"]
 
@@ -157,7 +159,7 @@ def lip_blood(v: dict) -> float:
     """The lips' blood beyond the skin's, as a shift of the haemoglobin parameter (H = 0.15 +
     0.7 h): positive on feminine and young faces, negative on masculine and old ones, 0 for the
     default identity. ``v`` holds "sex" and "age"."""
-    old = float(np.clip((v["age"] - 30.0) / 55.0, 0.0, 1.0))
+    old, _ = age_share(v["age"])
     return (LIP_CONTRAST_SEX * v["sex"] - LIP_CONTRAST_AGE * old) / 0.7
 
 
