@@ -539,10 +539,12 @@ MUSCLES: tuple[Muscle, ...] = (
            sided=False, description="orbicularis oris: presses the lips together (AU24)"),
     Muscle("lips_part", LipAction(part_lower=0.42, part_upper=0.14), sided=False,
            description="depressor labii relaxed / orbicularis oris: parts the lips (AU25)"),
-    Muscle("lower_lip_rest", LipAction(part_lower=-0.3, inward=INWARD), sided=False,
+    Muscle("lower_lip_rest", LipAction(part_lower=-0.1, lift_lower=0.45, inward=INWARD), sided=False,
            description="the lips relaxed as the jaw drops (AU26): the lower lip lags the "
-                       "lower incisors (on the jaw alone it would bare them) and the corners "
-                       "come in, so the mouth opens to an oval, not a slit"),
+                       "lower teeth across the mouth, a little more in the middle (on the jaw "
+                       "alone it would bare them: the incisors, and the canines and premolars "
+                       "at the corners) and the corners come in, so the mouth opens to an "
+                       "oval, not a slit"),
     Muscle("orbicularis_oris_suck", LipAction(roll=0.75, close=0.6, height=0.95), sided=False,
            description="orbicularis oris: sucks the lips in (AU28)"),
     Muscle("buccal_puff", Bump(Blob((3.7, -5.7, 6.6), (1.5, 1.5, 2.5)), 0.95),

@@ -308,6 +308,30 @@ def test_a_jaw_drop_keeps_the_lower_lip_over_the_lower_incisors(face, rest, au_f
     assert p[lm["stomion_upper"], 1] - p[lm["stomion_lower"], 1] > 0.8
 
 
+@pytest.mark.render
+@pytest.mark.parametrize("code", ["26D", "26E"])
+def test_a_jaw_drop_hides_the_lower_teeth_beside_the_middle(face, au_frame, code):
+    """With the lips relaxed the lower lip rides up over the lower teeth across the mouth, not
+    only over the incisors: from the front (256x256, part ids) the teeth in the lower half and
+    outer thirds of the opening are under 10 % of its pixels (8 %; with the lip lifted in the
+    middle alone the canines and premolars stood above it at both corners, 15 %, the bared
+    teeth of fear)."""
+    from facer.render import Scene
+    from facer.render.masks import PART_IDS
+
+    with Scene(face, camera="front", size=(256, 256), aa="none", ids=True) as scene:
+        scene.render(au_frame(code), 0)
+        ids = np.asarray(scene.part_ids()).reshape(256, 256)
+    opening = np.isin(ids, [PART_IDS[k] for k in ("teeth", "tongue", "mouth", "gums")])
+    rows, cols = np.nonzero(opening)
+    x0, x1, middle = cols.min(), cols.max(), 0.5 * (rows.min() + rows.max())
+    r, c = np.indices(ids.shape)
+    outer = (c < x0 + 0.3 * (x1 - x0)) | (c > x1 - 0.3 * (x1 - x0))
+    lower_side_teeth = int(((ids == PART_IDS["teeth"]) & outer & (r > middle)).sum())
+    assert opening.sum() > 500, f"{code}: the mouth opens {opening.sum()} pixels"
+    assert lower_side_teeth < 0.1 * opening.sum(), (code, lower_side_teeth, opening.sum())
+
+
 def test_both_lips_show_their_red(fine_face):
     """From the front the red of each lip is a band of about a lip's height, not a line: the
     upper vermilion (labrale superius to stomion) 0.6 .. 0.9 cm and the lower a little more
