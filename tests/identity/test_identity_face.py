@@ -339,8 +339,8 @@ def _width(face, y: float) -> float:
 
 def test_a_feminine_face_tapers_to_the_chin(base):
     """Below the mouth a feminine face is narrow for its cheekbones (width 1.5 cm below the
-    stomion over the bizygomatic width: 0.74 at sex=1, against 0.87 for the default face); a
-    masculine one is broader there than the default (0.94), and sex=0 warps nothing."""
+    stomion over the bizygomatic width: 0.72 at sex=1, against 0.86 for the default face); a
+    masculine one is broader there than the default (0.95), and sex=0 warps nothing."""
     lm = base.landmarks
 
     def taper(face):
