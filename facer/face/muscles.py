@@ -230,7 +230,9 @@ class LipAction:
     ``inward`` corners toward the middle, ``protrude`` lips forward, ``close`` each lip toward
     the slit (negative: away from it, everting), ``roll`` the red of the lips into the mouth,
     ``lift_lower`` the lower lip up, ``part_lower`` / ``part_upper`` lips apart in the middle,
-    ``bulge`` the skin just outside the red pushed out (a pressed mouth).
+    ``bulge`` the skin just outside the red pushed out (a pressed mouth). The parting's
+    weight across the mouth is ``(1 - |x / x_c|^spread)^0.8``: 2 peaks in the middle, larger
+    values hold over the side teeth and still fall to 0 at the corners.
     """
 
     inward: float = 0.0
@@ -242,6 +244,7 @@ class LipAction:
     part_upper: float = 0.0
     bulge: float = 0.0
     height: float = 0.9
+    spread: float = 2.0
 
     def displacement(self, ctx: Context) -> np.ndarray:
         p, n, fr = ctx.points, ctx.normals, ctx.frame
@@ -254,7 +257,7 @@ class LipAction:
         w = np.exp(-(e / (1.4 * self.height)) ** 2) * across * front      # lips and surround
         red = np.exp(-(e / self.height) ** 2) * np.exp(-np.maximum(a - 0.9, 0.0) ** 2 / 0.1)
         red = red * front
-        mid = np.clip(1.0 - a * a, 0.0, 1.0) ** 0.8
+        mid = np.clip(1.0 - a ** self.spread, 0.0, 1.0) ** 0.8
         side = ctx.mouth_side.astype(float)
         inn = inward(p)
         d = np.zeros_like(p)
@@ -539,12 +542,12 @@ MUSCLES: tuple[Muscle, ...] = (
            sided=False, description="orbicularis oris: presses the lips together (AU24)"),
     Muscle("lips_part", LipAction(part_lower=0.42, part_upper=0.14), sided=False,
            description="depressor labii relaxed / orbicularis oris: parts the lips (AU25)"),
-    Muscle("lower_lip_rest", LipAction(part_lower=-0.1, lift_lower=0.45, inward=INWARD), sided=False,
+    Muscle("lower_lip_rest", LipAction(part_lower=-0.6, spread=6.0, inward=INWARD), sided=False,
            description="the lips relaxed as the jaw drops (AU26): the lower lip lags the "
-                       "lower teeth across the mouth, a little more in the middle (on the jaw "
-                       "alone it would bare them: the incisors, and the canines and premolars "
-                       "at the corners) and the corners come in, so the mouth opens to an "
-                       "oval, not a slit"),
+                       "lower teeth over the whole front of the arch, nearly level out to the "
+                       "premolars and falling to nothing at the corners (on the jaw alone it "
+                       "would bare the incisors, and the canines and premolars beside them) "
+                       "and the corners come in, so the mouth opens to an oval, not a slit"),
     Muscle("orbicularis_oris_suck", LipAction(roll=0.75, close=0.6, height=0.95), sided=False,
            description="orbicularis oris: sucks the lips in (AU28)"),
     Muscle("buccal_puff", Bump(Blob((3.7, -5.7, 6.6), (1.5, 1.5, 2.5)), 0.95),

@@ -313,7 +313,7 @@ def test_a_jaw_drop_keeps_the_lower_lip_over_the_lower_incisors(face, rest, au_f
 def test_a_jaw_drop_hides_the_lower_teeth_beside_the_middle(face, au_frame, code):
     """With the lips relaxed the lower lip rides up over the lower teeth across the mouth, not
     only over the incisors: from the front (256x256, part ids) the teeth in the lower half and
-    outer thirds of the opening are under 10 % of its pixels (8 %; with the lip lifted in the
+    outer thirds of the opening are under 10 % of its pixels (7-9 %; with the lip lifted in the
     middle alone the canines and premolars stood above it at both corners, 15 %, the bared
     teeth of fear)."""
     from facer.render import Scene
