@@ -237,7 +237,7 @@ def materials_for(identity: Identity, parts) -> dict[str, dict]:
         elif part in ("iris", "brows", "eyelashes", "hair"):
             out[part] = {"color": c[part]}
     if "brows" in out:  # brows thin with age: sparser, down to 60 % cover at 85
-        old = float(np.clip((identity["age"] - 30.0) / 55.0, 0.0, 1.0))
+        old, _ = age_share(identity["age"])
         if old > 0:
             out["brows"]["color"] = thinned(c["brows"], c["skin"], 1.0 - 0.4 * old)
     return out

@@ -77,7 +77,6 @@ def hair_style(face, identity: Identity) -> HairRows | None:
     """The identity's styled hair on ``face`` (a face built by ``facer.face.build_face``), or
     None when the identity has the built face's style."""
     from facer.face import hair as hair_mod
-    from facer.face.decals import place
 
     style = style_of(identity)
     if style == hair_mod.DEFAULT_STYLE:
@@ -90,11 +89,7 @@ def hair_style(face, identity: Identity) -> HairRows | None:
     g, decal0, index = built
     if decal0 is None:
         return None
-    decal = hair_mod.hair_decal(g.skin, style=style)
-    if decal.n != decal0.n or not np.array_equal(decal.triangles, decal0.triangles):
-        raise FacerError("hair style: expected the built face's hair topology")
-    ns = g.n_skin
-    p, n = place(decal, g.points[:ns], g.normals[:ns])
+    decal, p, n = _laid(g, decal0, style, g.points, g.normals)
     return HairRows(np.asarray(index), p, n, g, decal)
 
 
@@ -104,30 +99,40 @@ def hair_between(face, a: Identity, b: Identity, weight: float, points: np.ndarr
 
     ``points``, ``normals`` (n, 3): the face's rest shape at that weight (the two identities'
     rest shapes blended). Their hair is replaced by the style at that weight between the two
-    (length and recession blended) laid over that shape's skin, so the hair stays on the scalp all the way
-    (blending two styles' hair vertices along straight lines cuts into the head where one
-    style's rows lie far from the other's: a bob's rows reach the jaw, a crop's stop above
-    the ears). Returns new (points, normals), or None when the two styles are one (a straight
+    (length and recession blended) laid over that shape's skin, so the hair stays on the scalp
+    all the way (blending two styles' hair vertices along straight lines cuts into the head
+    where one style's rows lie far from the other's: a bob's rows reach the jaw, a crop's stop
+    above the ears). Returns new (points, normals), or None when the two styles are one (a straight
     blend is exact) or ``face`` was not built by facer.
     """
     from facer.face import hair as hair_mod
-    from facer.face.decals import place
 
     sa, sb = style_of(a), style_of(b)
     built = _built_hair(face)
     if sa == sb or built is None or built[1] is None:
         return None
-    g, _, index = built
+    g, decal0, index = built
     w = float(weight)
     style = hair_mod.HairStyle(sa.length + w * (sb.length - sa.length),
                                sa.recession + w * (sb.recession - sa.recession))
-    decal = hair_mod.hair_decal(g.skin, style=style)
-    ns = g.n_skin
     p = np.array(points, dtype=np.float64)
     n = np.array(normals, dtype=np.float64)
-    hp, hn = place(decal, p[:ns], n[:ns])
-    p[index], n[index] = hp, hn
+    _, p[index], n[index] = _laid(g, decal0, style, p, n)
     return p, n
+
+
+def _laid(g, decal0, style, points: np.ndarray, normals: np.ndarray):
+    """(decal, points, normals) of hair ``style`` laid over the skin of ``points``,
+    ``normals`` (n, 3) (the face's vertices; the skin's come first), checked against the built
+    face's hair decal ``decal0`` (a style moves the rows, never the topology)."""
+    from facer.face import hair as hair_mod
+    from facer.face.decals import place
+
+    decal = hair_mod.hair_decal(g.skin, style=style)
+    if decal.n != decal0.n or not np.array_equal(decal.triangles, decal0.triangles):
+        raise FacerError("hair style: expected the built face's hair topology")
+    ns = g.n_skin
+    return (decal, *place(decal, points[:ns], normals[:ns]))
 
 
 def _built_hair(face):

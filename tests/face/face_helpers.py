@@ -1,4 +1,4 @@
-"""Geometry checks shared by the face tests."""
+"""Geometry and picture checks shared by the face and identity tests."""
 
 from __future__ import annotations
 
@@ -39,3 +39,30 @@ def tooth_clearances(frame, p: np.ndarray, teeth=None):
                 inside = (np.abs(q / (0.5 * np.array([w, h, t]))) ** 3.2).sum(axis=1)
                 out.append((sx * x, float(inside.min())))
     return out
+
+
+def part_ids(face, frame, camera="front", size: int = 256) -> np.ndarray:
+    """(size, size) part ids (``facer.render.masks.PART_IDS``) of ``frame`` (a one-frame
+    Frame) seen from ``camera``, without anti-aliasing."""
+    from facer.render import Scene
+
+    with Scene(face, camera=camera, size=(size, size), aa="none", ids=True) as scene:
+        scene.render(frame, 0)
+        return np.asarray(scene.part_ids()).reshape(size, size)
+
+
+def seen_through_eye_corners(ids: np.ndarray, through=("ears", "hair", "mouth", "neck")) -> int:
+    """Pixels within 3 of the eyeballs and sockets in ``ids`` (size, size) that show a part of
+    ``through`` or the background inside the head's silhouette: what a view past the
+    eyeball's edge at the fissure's corners sees of the far side of the head."""
+    from scipy import ndimage
+
+    from facer.render.masks import PART_IDS
+
+    eyes = np.isin(ids, [PART_IDS[k] for k in ("sclera", "iris", "pupil", "socket")])
+    near = ndimage.binary_dilation(eyes, iterations=3) & ~eyes
+    # background inside the head's silhouette is seen through it (beside the far eye the
+    # silhouette's own edge may come within the 3 pixels)
+    hole = ndimage.binary_fill_holes(ids != PART_IDS["background"]) & (ids == 0)
+    return (np.count_nonzero(np.isin(ids[near], [PART_IDS[k] for k in through]))
+            + np.count_nonzero(hole[near]))

@@ -12,7 +12,7 @@ from facer.face import geometry as geo
 from facer.face import mouth
 from facer.face.build import build_face, geometry_of
 
-from face_helpers import tooth_clearances
+from face_helpers import part_ids, seen_through_eye_corners, tooth_clearances
 
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -248,27 +248,15 @@ def test_nothing_shows_through_the_corners_of_the_eyes(face, au_frame):
     14 to 23 at these views; at 512x512 the masks named 98 pixels of background at the front
     view's outer corners). Checked from six views, looking aside (AU61) and with the lids
     closed (AU43: no socket shows)."""
-    from scipy import ndimage
-
-    from facer.render import Scene
     from facer.render.masks import PART_IDS
 
-    through = [PART_IDS[k] for k in ("ears", "hair", "mouth", "neck")]
-    eyeball = [PART_IDS[k] for k in ("sclera", "iris", "pupil")]
     socket = 0
     for code, cameras in (("0", ("front", "25,0", "35,6", "60,0", "35,-15", "35,20")),
                           ("61", ("front", "35,6")), ("43", ("front", "35,6"))):
         frame = au_frame(code) if code != "0" else face.evaluate(None)
         for camera in cameras:
-            with Scene(face, camera=camera, size=(256, 256), aa="none", ids=True) as scene:
-                scene.render(frame, 0)
-                ids = np.asarray(scene.part_ids()).reshape(256, 256)
-            eyes = np.isin(ids, eyeball + [PART_IDS["socket"]])
-            near = ndimage.binary_dilation(eyes, iterations=3) & ~eyes
-            # background inside the head's silhouette is seen through it (beside the far
-            # eye the silhouette's own edge may come within the 3 pixels)
-            hole = ndimage.binary_fill_holes(ids != PART_IDS["background"]) & (ids == 0)
-            seen = np.count_nonzero(np.isin(ids[near], through)) + np.count_nonzero(hole[near])
+            ids = part_ids(face, frame, camera)
+            seen = seen_through_eye_corners(ids)
             assert seen <= 5, (code, camera, seen)
             shown = np.count_nonzero(ids == PART_IDS["socket"])
             if code == "43":

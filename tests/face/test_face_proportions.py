@@ -15,7 +15,7 @@ from facer.face import anthropometry
 from facer.face.build import eye_slit_vertices, part_vertices
 from facer.face.sculpt import EYE_CENTRES
 
-from face_helpers import tooth_clearances
+from face_helpers import part_ids, tooth_clearances
 
 E = float(np.linalg.norm(EYE_CENTRES[0] - EYE_CENTRES[1]))
 
@@ -316,12 +316,9 @@ def test_a_jaw_drop_hides_the_lower_teeth_beside_the_middle(face, au_frame, code
     outer thirds of the opening are under 10 % of its pixels (7-9 %; with the lip lifted in the
     middle alone the canines and premolars stood above it at both corners, 15 %, the bared
     teeth of fear)."""
-    from facer.render import Scene
     from facer.render.masks import PART_IDS
 
-    with Scene(face, camera="front", size=(256, 256), aa="none", ids=True) as scene:
-        scene.render(au_frame(code), 0)
-        ids = np.asarray(scene.part_ids()).reshape(256, 256)
+    ids = part_ids(face, au_frame(code))
     opening = np.isin(ids, [PART_IDS[k] for k in ("teeth", "tongue", "mouth", "gums")])
     rows, cols = np.nonzero(opening)
     x0, x1, middle = cols.min(), cols.max(), 0.5 * (rows.min() + rows.max())
@@ -355,13 +352,10 @@ def test_tightened_pressed_and_sucked_lips_thin_their_red(face, au_frame, code, 
     (the red's pixels of a 256x256 front view, part ids): at E to under half of the rest's
     (AU23; 43 % here) or under 60 % (AU24, AU28; 54 %). With the taller lips and the old pull
     toward the slit they kept 70-82 %, and anger's pressed mouth read as a neutral one."""
-    from facer.render import Scene
     from facer.render.masks import PART_IDS
 
     def red(frame):
-        with Scene(face, camera="front", size=(256, 256), aa="none", ids=True) as scene:
-            scene.render(frame, 0)
-            return int((np.asarray(scene.part_ids()) == PART_IDS["lips"]).sum())
+        return int((part_ids(face, frame) == PART_IDS["lips"]).sum())
 
     rest, pressed = red(face.evaluate(None)), red(au_frame(code))
     assert pressed < most * rest, f"{code}: {pressed} of the rest's {rest} red pixels"

@@ -381,21 +381,14 @@ def test_the_eye_sockets_follow_every_identity(base):
     """The eye's socket is warped with the face: on large, hooded, aged eyes nothing shows
     through the fissure's corners (at most 5 pixels of 256x256 per view) and the closed lids
     cover the socket."""
-    from scipy import ndimage
+    from face_helpers import part_ids, seen_through_eye_corners
 
-    from facer.render import Scene
     from facer.render.masks import PART_IDS
 
     face = apply_identity(base, parse_spec("eye_size=1,lid_fold=1,age=85"))
     for aus, camera in (({}, "35,6"), ({}, "35,20"), ({"AU43": 1.0}, "front")):
         frame = face.evaluate(face.au_map.to_pose(aus, face.dofs) if aus else None)
-        with Scene(face, camera=camera, size=(256, 256), aa="none", ids=True) as scene:
-            scene.render(frame, 0)
-            ids = np.asarray(scene.part_ids()).reshape(256, 256)
-        eyes = np.isin(ids, [PART_IDS[k] for k in ("sclera", "iris", "pupil", "socket")])
-        near = ndimage.binary_dilation(eyes, iterations=3) & ~eyes
-        hole = ndimage.binary_fill_holes(ids != 0) & (ids == 0)
-        through = np.isin(ids[near], [PART_IDS[k] for k in ("ears", "hair", "mouth")])
-        assert np.count_nonzero(through) + np.count_nonzero(hole[near]) <= 5, camera
+        ids = part_ids(face, frame, camera)
+        assert seen_through_eye_corners(ids, ("ears", "hair", "mouth")) <= 5, camera
         shown = np.count_nonzero(ids == PART_IDS["socket"])
         assert shown == 0 if aus else shown > 10, (camera, shown)   # at the open eyes' corners

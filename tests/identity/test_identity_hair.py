@@ -250,11 +250,11 @@ def test_a_morph_from_a_crop_to_a_bob_keeps_the_hair_on_the_head(base):
     (the bob's rows reach the jaw): from the side, skin showed through the hair mid-morph (704,
     581 and 118 pixels of 128x128 at 0.3, 0.5, 0.7). The morph passes through the style
     between the two instead: no skin inside the hair's outline."""
+    from face_helpers import part_ids
     from scipy import ndimage
 
     from facer.identity import HAIR_PATH, _hair_path
     from facer.identity.morph import MORPH_DOF, identity_morph
-    from facer.render import Scene
     from facer.render.masks import PART_IDS
 
     ia, ib = parse_spec("hair_length=0.2"), parse_spec("sex=0.8,hair_length=1")
@@ -265,9 +265,7 @@ def test_a_morph_from_a_crop_to_a_bob_keeps_the_hair_on_the_head(base):
     for m in (0.3, 0.5, 0.7):
         v = face.dofs.defaults.copy()
         v[face.dofs.index(MORPH_DOF)] = m
-        with Scene(face, camera="90,0", size=(128, 128), aa="none", ids=True) as scene:
-            scene.render(face.evaluate(v[None]), 0)
-            ids = np.asarray(scene.part_ids()).reshape(128, 128)
+        ids = part_ids(face, face.evaluate(v[None]), "90,0", 128)
         hair = ids == PART_IDS["hair"]
         assert np.count_nonzero(hair) > 1500, m      # the hair is there (3745..5256 px)
         inside = ndimage.binary_fill_holes(hair) & (ids == PART_IDS["skin"])
